@@ -1,0 +1,19 @@
+//! # vsb — launch-vehicle conceptual design and ascent simulation
+//!
+//! vsb sizes multi-stage rockets (Tsiolkovsky staging, optimal mass split, liquid-stage mass
+//! estimate) and flies them in a 3-DOF point-mass simulation over a rotating, oblate Earth
+//! (J2–J4 zonal gravity, layered atmosphere, Mach- and Knudsen-dependent drag), integrated by an
+//! adaptive Dormand–Prince 5(4) method with events located on the dense output.
+//!
+//! The data flow is one way: a mission file ([`mission`]) is parsed and validated into a
+//! [`mission::Mission`], a [`sim::Simulation`] is built from it once, and each flight returns a
+//! [`sim::Flight`] (events, burnout state, extrema, ΔV budget, integrator statistics), from which
+//! [`orbit`] computes osculating elements.
+#![deny(clippy::float_cmp)]
+#![warn(missing_docs)]
+
+pub mod consts;
+pub mod error;
+pub mod models;
+
+pub use error::{Error, Result};

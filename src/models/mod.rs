@@ -1,0 +1,3 @@
+//! Physical models: pure functions of the state, built once per mission.
+
+pub mod atmosphere;
