@@ -1,0 +1,675 @@
+//! Adaptive Dormand–Prince 5(4) integration with dense output and event location.
+//!
+//! This module knows nothing of rockets: it integrates any [`System`] of fixed size `N`, held on
+//! the stack as an `SVector<f64, N>`, from `t0` to `t_end` or to the first crossing of one of the
+//! given [`Event`] functions, located by Brent's method on the 4th-order continuous extension
+//! (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.6, the `DOPRI5` coefficients). Callers restart
+//! integration after each event, so no step ever straddles a discontinuity they declare.
+//!
+//! The loop allocates nothing: the stages, the error estimate and the dense-output coefficients
+//! are stack arrays.
+
+use nalgebra::SVector;
+
+/// A first-order ODE system `dy/dt = f(t, y)` of fixed dimension `N`.
+pub trait System<const N: usize> {
+    /// The derivative at `(t, y)`.
+    fn derivs(&self, t: f64, y: &SVector<f64, N>) -> SVector<f64, N>;
+}
+
+/// Error-control and step-size settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Relative tolerance on each component.
+    pub rtol: f64,
+    /// Absolute tolerance on each component (in the component's own unit).
+    pub atol: f64,
+    /// Largest step allowed, in the unit of t.
+    pub h_max: f64,
+    /// Smallest step allowed before giving up with [`IntegrationError::StepSizeUnderflow`].
+    pub h_min: f64,
+    /// Most steps (accepted plus rejected) one call may take.
+    pub max_steps: u64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            rtol: 1e-9,
+            atol: 1e-9,
+            h_max: f64::INFINITY,
+            h_min: 1e-10,
+            max_steps: 1_000_000,
+        }
+    }
+}
+
+/// Work counters, accumulated over calls.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Stats {
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: u64,
+    /// Steps whose error estimate passed.
+    pub steps_accepted: u64,
+    /// Steps retried with a smaller size.
+    pub steps_rejected: u64,
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Stats) {
+        self.rhs_evaluations += o.rhs_evaluations;
+        self.steps_accepted += o.steps_accepted;
+        self.steps_rejected += o.steps_rejected;
+    }
+}
+
+/// Which sign changes of an event function count as a crossing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Direction {
+    /// From negative to positive.
+    Rising,
+    /// From positive to negative.
+    Falling,
+    /// Either way.
+    Either,
+}
+
+/// An event: a scalar function `g(t, y)` whose zero crossing in `direction` stops integration.
+pub struct Event<'a, const N: usize> {
+    /// The event function.
+    pub g: &'a dyn Fn(f64, &SVector<f64, N>) -> f64,
+    /// The crossings that count.
+    pub direction: Direction,
+}
+
+/// Why a call to [`integrate`] returned.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stop {
+    /// Reached `t_end`.
+    End,
+    /// The event with this index (in the slice given) crossed zero.
+    Event(usize),
+}
+
+/// Where integration ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome<const N: usize> {
+    /// Why it stopped.
+    pub stop: Stop,
+    /// The time reached: `t_end`, or the event time. For an event it is the upper end of the
+    /// final root bracket, so the event function already has its post-crossing sign there and a
+    /// restart from this state does not see the same crossing again.
+    pub t: f64,
+    /// The state at `t`.
+    pub y: SVector<f64, N>,
+    /// The last accepted step size, a good first guess for a restart.
+    pub h_last: f64,
+}
+
+/// A numerical failure, with where it happened.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum IntegrationError {
+    /// The step size fell below `Settings::h_min`.
+    #[error("step size fell below {h_min:e} at t = {t}")]
+    StepSizeUnderflow {
+        /// Time reached.
+        t: f64,
+        /// The limit.
+        h_min: f64,
+    },
+    /// The state or its derivative became NaN or infinite.
+    #[error("the state became non-finite at t = {t}")]
+    NonFinite {
+        /// Time reached.
+        t: f64,
+    },
+    /// `Settings::max_steps` were taken without reaching the end.
+    #[error("{max_steps} steps taken without reaching the end, at t = {t}")]
+    TooManySteps {
+        /// Time reached.
+        t: f64,
+        /// The limit.
+        max_steps: u64,
+    },
+}
+
+/// One accepted step with its dense output: a 4th-order interpolant valid on `[t0, t1]`.
+#[derive(Clone, Copy, Debug)]
+pub struct Step<const N: usize> {
+    /// Start of the step.
+    pub t0: f64,
+    /// End of the step, or of its part before an event.
+    pub t1: f64,
+    /// State at `t0`.
+    pub y0: SVector<f64, N>,
+    /// State at `t1`.
+    pub y1: SVector<f64, N>,
+    /// Size of the step the interpolant was built on (≥ `t1 - t0`).
+    h: f64,
+    r2: SVector<f64, N>,
+    r3: SVector<f64, N>,
+    r4: SVector<f64, N>,
+    r5: SVector<f64, N>,
+}
+
+impl<const N: usize> Step<N> {
+    /// The interpolated state at `t` (meant for `t0 ≤ t ≤ t1`).
+    pub fn at(&self, t: f64) -> SVector<f64, N> {
+        let s = (t - self.t0) / self.h;
+        let s1 = 1.0 - s;
+        self.y0 + (self.r2 + (self.r3 + (self.r4 + self.r5 * s1) * s) * s1) * s
+    }
+}
+
+// Dormand–Prince 5(4) tableau (Dormand & Prince 1980; Hairer et al., Table II.5.2).
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+// Error coefficients: 5th-order weights minus 4th-order weights.
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Dense output (Hairer's DOPRI5, subroutine CONTD5).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// Step-size controller: safety factor and the bounds on one change of h.
+const SAFETY: f64 = 0.9;
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 10.0;
+/// Absolute tolerance of the event-time root finder, relative to the step size.
+const EVENT_TOL_REL: f64 = 1e-13;
+
+fn all_finite<const N: usize>(y: &SVector<f64, N>) -> bool {
+    y.iter().all(|v| v.is_finite())
+}
+
+/// A first step size guess (Hairer et al., §II.4, "starting step size").
+fn initial_step<S: System<N>, const N: usize>(
+    sys: &S,
+    t0: f64,
+    y0: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    span: f64,
+    set: &Settings,
+    stats: &mut Stats,
+) -> f64 {
+    let sc = y0.map(|v| set.atol + set.rtol * v.abs());
+    let d0 = y0.component_div(&sc).norm() / (N as f64).sqrt();
+    let d1 = f0.component_div(&sc).norm() / (N as f64).sqrt();
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    let h0 = h0.min(span).min(set.h_max);
+    let y1 = y0 + f0 * h0;
+    let f1 = sys.derivs(t0 + h0, &y1);
+    stats.rhs_evaluations += 1;
+    let d2 = (f1 - f0).component_div(&sc).norm() / (N as f64).sqrt() / h0;
+    let h1 = if d1.max(d2) <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / d1.max(d2)).powf(0.2)
+    };
+    (100.0 * h0).min(h1).min(span).min(set.h_max)
+}
+
+/// Integrates `sys` from `(t0, y0)` towards `t_end > t0`, stopping early at the first event
+/// crossing. `h_guess` (e.g. the previous call's `h_last`) skips the starting-step heuristic.
+/// `observer` sees every accepted step (with its dense output) up to the stopping point; it is
+/// called with the step truncated at an event.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate<S, F, const N: usize>(
+    sys: &S,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t_end: f64,
+    h_guess: Option<f64>,
+    set: &Settings,
+    events: &[Event<'_, N>],
+    stats: &mut Stats,
+    mut observer: F,
+) -> Result<Outcome<N>, IntegrationError>
+where
+    S: System<N>,
+    F: FnMut(&Step<N>),
+{
+    const MAX_EVENTS: usize = 8;
+    assert!(events.len() <= MAX_EVENTS, "at most {MAX_EVENTS} events");
+    if t_end <= t0 {
+        return Ok(Outcome {
+            stop: Stop::End,
+            t: t0,
+            y: y0,
+            h_last: h_guess.unwrap_or(0.0),
+        });
+    }
+    let mut t = t0;
+    let mut y = y0;
+    let mut k1 = sys.derivs(t, &y);
+    stats.rhs_evaluations += 1;
+    if !all_finite(&y) || !all_finite(&k1) {
+        return Err(IntegrationError::NonFinite { t });
+    }
+    let mut h = match h_guess {
+        Some(h) if h > 0.0 => h.min(set.h_max),
+        _ => initial_step(sys, t, &y, &k1, t_end - t, set, stats),
+    };
+    // Last nonzero sign of each event function: a crossing needs an established sign first.
+    let mut g_prev = [0.0f64; MAX_EVENTS];
+    for (i, e) in events.iter().enumerate() {
+        g_prev[i] = (e.g)(t, &y);
+    }
+    let mut steps: u64 = 0;
+    let mut last_rejected = false;
+    loop {
+        if steps >= set.max_steps {
+            return Err(IntegrationError::TooManySteps {
+                t,
+                max_steps: set.max_steps,
+            });
+        }
+        steps += 1;
+        let remaining = t_end - t;
+        let last = h >= remaining * (1.0 - 1e-12);
+        if last {
+            h = remaining;
+        }
+        if h < set.h_min && !last {
+            return Err(IntegrationError::StepSizeUnderflow { t, h_min: set.h_min });
+        }
+        let k2 = sys.derivs(t + C2 * h, &(y + k1 * (A21 * h)));
+        let k3 = sys.derivs(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
+        let k4 = sys.derivs(t + C4 * h, &(y + (k1 * A41 + k2 * A42 + k3 * A43) * h));
+        let k5 = sys.derivs(
+            t + C5 * h,
+            &(y + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
+        );
+        let k6 = sys.derivs(
+            t + h,
+            &(y + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
+        );
+        let y_new = y + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
+        let t_new = if last { t_end } else { t + h };
+        let k7 = sys.derivs(t_new, &y_new);
+        stats.rhs_evaluations += 6;
+        let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+        let mut acc = 0.0;
+        for i in 0..N {
+            let sc = set.atol + set.rtol * y[i].abs().max(y_new[i].abs());
+            acc += (err_vec[i] / sc).powi(2);
+        }
+        let err = (acc / N as f64).sqrt();
+        if !err.is_finite() || !all_finite(&y_new) {
+            // Retry smaller: a NaN from a too-long trial step is not yet a failure.
+            stats.steps_rejected += 1;
+            h *= FAC_MIN;
+            last_rejected = true;
+            if h < set.h_min {
+                return Err(IntegrationError::NonFinite { t });
+            }
+            continue;
+        }
+        if err > 1.0 {
+            stats.steps_rejected += 1;
+            h *= (SAFETY * err.powf(-0.2)).max(FAC_MIN);
+            last_rejected = true;
+            continue;
+        }
+        stats.steps_accepted += 1;
+        let ydiff = y_new - y;
+        let bspl = k1 * h - ydiff;
+        let mut step = Step {
+            t0: t,
+            t1: t_new,
+            h: t_new - t,
+            y0: y,
+            y1: y_new,
+            r2: ydiff,
+            r3: bspl,
+            r4: ydiff - k7 * h - bspl,
+            r5: (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h,
+        };
+        // Event detection on this step: earliest crossing wins.
+        let mut first: Option<(usize, f64)> = None;
+        for (i, e) in events.iter().enumerate() {
+            let g1 = (e.g)(t_new, &y_new);
+            let g0 = g_prev[i];
+            let crossed = match e.direction {
+                Direction::Rising => g0 < 0.0 && g1 >= 0.0,
+                Direction::Falling => g0 > 0.0 && g1 <= 0.0,
+                Direction::Either => (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0),
+            };
+            if crossed {
+                let tc = locate(&step, e, g0, g1);
+                if first.is_none_or(|(_, tf)| tc < tf) {
+                    first = Some((i, tc));
+                }
+            }
+            if g1 != 0.0 {
+                g_prev[i] = g1;
+            }
+        }
+        if let Some((i, tc)) = first {
+            let yc = step.at(tc);
+            step.t1 = tc;
+            step.y1 = yc;
+            observer(&step);
+            return Ok(Outcome {
+                stop: Stop::Event(i),
+                t: tc,
+                y: yc,
+                h_last: h,
+            });
+        }
+        observer(&step);
+        if last {
+            return Ok(Outcome {
+                stop: Stop::End,
+                t: t_end,
+                y: y_new,
+                h_last: h,
+            });
+        }
+        // Next step size (I-controller; no growth right after a rejection).
+        let mut fac = if err > 0.0 {
+            SAFETY * err.powf(-0.2)
+        } else {
+            FAC_MAX
+        };
+        fac = fac.clamp(FAC_MIN, FAC_MAX);
+        if last_rejected {
+            fac = fac.min(1.0);
+        }
+        last_rejected = false;
+        h = (h * fac).min(set.h_max);
+        t = t_new;
+        y = y_new;
+        k1 = k7;
+    }
+}
+
+/// Brent's method on the dense output for the crossing of `e` inside `step`; returns the upper
+/// end of the final bracket (post-crossing side).
+fn locate<const N: usize>(step: &Step<N>, e: &Event<'_, N>, g0: f64, g1: f64) -> f64 {
+    let g = |t: f64| (e.g)(t, &step.at(t));
+    let tol = EVENT_TOL_REL * step.h.max(1e-300) + 1e-15 * step.t0.abs();
+    let (mut a, mut b) = (step.t0, step.t1);
+    let (mut fa, mut fb) = (g0, g1);
+    if fb == 0.0 {
+        // Exactly on the end point: no refinement needed, but an earlier touch is possible only
+        // for tangencies, which we do not chase.
+        return b;
+    }
+    let (mut c, mut fc) = (a, fa);
+    let mut d = b - a;
+    let mut e_len = d;
+    for _ in 0..100 {
+        if fb.signum() == fc.signum() {
+            c = a;
+            fc = fa;
+            d = b - a;
+            e_len = d;
+        }
+        if fc.abs() < fb.abs() {
+            a = b;
+            b = c;
+            c = a;
+            fa = fb;
+            fb = fc;
+            fc = fa;
+        }
+        let m = 0.5 * (c - b);
+        if m.abs() <= tol || fb == 0.0 {
+            break;
+        }
+        if e_len.abs() >= tol && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (p, q) = if a == c {
+                (2.0 * m * s, 1.0 - s)
+            } else {
+                let q = fa / fc;
+                let r = fb / fc;
+                (
+                    s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0)),
+                    (q - 1.0) * (r - 1.0) * (s - 1.0),
+                )
+            };
+            let (p, q) = if p > 0.0 { (p, -q) } else { (-p, q) };
+            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e_len * q).abs()) {
+                e_len = d;
+                d = p / q;
+            } else {
+                d = m;
+                e_len = m;
+            }
+        } else {
+            d = m;
+            e_len = m;
+        }
+        a = b;
+        fa = fb;
+        b += if d.abs() > tol { d } else { tol.copysign(m) };
+        fb = g(b);
+    }
+    // b and c bracket the root; return the side whose sign is the post-crossing one (that of g1).
+    let post = g1.signum();
+    let pick = if fb.signum() == post || fb == 0.0 {
+        b
+    } else {
+        c
+    };
+    pick.clamp(step.t0, step.t1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{SVector, Vector1};
+
+    struct Decay {
+        k: f64,
+    }
+    impl System<1> for Decay {
+        fn derivs(&self, _t: f64, y: &Vector1<f64>) -> Vector1<f64> {
+            Vector1::new(-self.k * y[0])
+        }
+    }
+
+    /// Two-body problem, μ = 1, state [x, y, vx, vy].
+    struct Kepler;
+    impl System<4> for Kepler {
+        fn derivs(&self, _t: f64, s: &SVector<f64, 4>) -> SVector<f64, 4> {
+            let r3 = (s[0] * s[0] + s[1] * s[1]).powf(1.5);
+            SVector::<f64, 4>::new(s[2], s[3], -s[0] / r3, -s[1] / r3)
+        }
+    }
+
+    struct Oscillator;
+    impl System<2> for Oscillator {
+        fn derivs(&self, _t: f64, s: &SVector<f64, 2>) -> SVector<f64, 2> {
+            SVector::<f64, 2>::new(s[1], -s[0])
+        }
+    }
+
+    fn settings(rtol: f64, atol: f64) -> Settings {
+        Settings {
+            rtol,
+            atol,
+            ..Settings::default()
+        }
+    }
+
+    #[test]
+    fn analytic_exponential_decay_end_and_dense_output() {
+        // Oracle: y(t) = exp(-k t) exactly.
+        let sys = Decay { k: 0.7 };
+        let mut stats = Stats::default();
+        let mut worst_dense: f64 = 0.0;
+        let out = integrate(
+            &sys,
+            0.0,
+            Vector1::new(1.0),
+            10.0,
+            None,
+            &settings(1e-10, 1e-14),
+            &[],
+            &mut stats,
+            |st: &Step<1>| {
+                for j in 1..4 {
+                    let t = st.t0 + (st.t1 - st.t0) * j as f64 / 4.0;
+                    let rel = (st.at(t)[0] - (-0.7 * t).exp()).abs() / (-0.7 * t).exp();
+                    worst_dense = worst_dense.max(rel);
+                }
+            },
+        )
+        .unwrap();
+        let exact = (-7.0f64).exp();
+        // Global error of a 5th-order method at rtol 1e-10 stays within ~100 × rtol.
+        assert!(((out.y[0] - exact) / exact).abs() < 1e-8, "end {}", out.y[0]);
+        // The 4th-order interpolant is one order less accurate than the steps: allow 1e-7.
+        assert!(worst_dense < 1e-7, "dense output rel. error {worst_dense:e}");
+        assert_eq!(out.stop, Stop::End);
+        assert_eq!(
+            stats.rhs_evaluations,
+            2 + 6 * (stats.steps_accepted + stats.steps_rejected)
+        );
+    }
+
+    #[test]
+    fn analytic_kepler_ten_orbits_conserves_energy_and_momentum() {
+        // Oracle: energy −1/(2a) and angular momentum sqrt(a(1−e²)) are constants of motion.
+        // Ellipse a = 1, e = 0.5, starting at periapsis r = 0.5 with speed sqrt((1+e)/(1−e)).
+        let e: f64 = 0.5;
+        let y0 = SVector::<f64, 4>::new(1.0 - e, 0.0, 0.0, ((1.0 + e) / (1.0 - e)).sqrt());
+        let energy = |s: &SVector<f64, 4>| {
+            0.5 * (s[2] * s[2] + s[3] * s[3]) - 1.0 / (s[0] * s[0] + s[1] * s[1]).sqrt()
+        };
+        let momentum = |s: &SVector<f64, 4>| s[0] * s[3] - s[1] * s[2];
+        let period = 2.0 * std::f64::consts::PI;
+        let mut stats = Stats::default();
+        let out = integrate(
+            &Kepler,
+            0.0,
+            y0,
+            10.0 * period,
+            None,
+            &settings(1e-11, 1e-13),
+            &[],
+            &mut stats,
+            |_: &Step<4>| {},
+        )
+        .unwrap();
+        let de = ((energy(&out.y) - energy(&y0)) / energy(&y0)).abs();
+        let dh = ((momentum(&out.y) - momentum(&y0)) / momentum(&y0)).abs();
+        // DP5 is not symplectic: drift grows ~linearly; at rtol 1e-11 over 10 orbits it must stay
+        // below 1e-9 relative (≈ 100 × rtol, the global-error allowance used throughout).
+        assert!(de < 1e-9, "energy drift {de:e}");
+        assert!(dh < 1e-9, "angular momentum drift {dh:e}");
+        // After exactly 10 periods the body is back at periapsis.
+        assert!((out.y[0] - (1.0 - e)).abs() < 1e-7 && out.y[1].abs() < 1e-7);
+    }
+
+    #[test]
+    fn analytic_event_time_on_dense_output() {
+        // Oracle: x = cos t crosses zero downward at t = π/2 and upward at 3π/2.
+        let falling = |_t: f64, s: &SVector<f64, 2>| s[0];
+        let ev = [Event {
+            g: &falling,
+            direction: Direction::Falling,
+        }];
+        let mut stats = Stats::default();
+        let set = settings(1e-10, 1e-12);
+        let y0 = SVector::<f64, 2>::new(1.0, 0.0);
+        let out = integrate(&Oscillator, 0.0, y0, 10.0, None, &set, &ev, &mut stats, |_| {})
+            .unwrap();
+        assert_eq!(out.stop, Stop::Event(0));
+        // Event time error is set by the interpolant (≈ 1e-9 at this rtol), not by step size.
+        assert!((out.t - std::f64::consts::FRAC_PI_2).abs() < 1e-8, "t = {}", out.t);
+        // Post-crossing side: g is already negative (or zero) at the returned time.
+        assert!(out.y[0] <= 0.0);
+        // A restart does not see the same crossing again; the rising one comes next.
+        let rising = |_t: f64, s: &SVector<f64, 2>| s[0];
+        let ev2 = [
+            Event {
+                g: &falling,
+                direction: Direction::Falling,
+            },
+            Event {
+                g: &rising,
+                direction: Direction::Rising,
+            },
+        ];
+        let out2 = integrate(
+            &Oscillator,
+            out.t,
+            out.y,
+            10.0,
+            Some(out.h_last),
+            &set,
+            &ev2,
+            &mut stats,
+            |_| {},
+        )
+        .unwrap();
+        assert_eq!(out2.stop, Stop::Event(1));
+        assert!((out2.t - 1.5 * std::f64::consts::PI).abs() < 1e-8, "t = {}", out2.t);
+    }
+
+    #[test]
+    fn rejects_nonfinite_and_reports_time() {
+        // y' = 1/(1 − t) blows up at t = 1: the integrator must fail, not return a number.
+        struct Blow;
+        impl System<1> for Blow {
+            fn derivs(&self, t: f64, _y: &Vector1<f64>) -> Vector1<f64> {
+                Vector1::new(1.0 / (1.0 - t))
+            }
+        }
+        let mut stats = Stats::default();
+        let r = integrate(
+            &Blow,
+            0.0,
+            Vector1::new(0.0),
+            2.0,
+            None,
+            &settings(1e-9, 1e-9),
+            &[],
+            &mut stats,
+            |_| {},
+        );
+        match r {
+            Err(IntegrationError::StepSizeUnderflow { t, .. })
+            | Err(IntegrationError::NonFinite { t }) => assert!((t - 1.0).abs() < 1e-3),
+            other => panic!("expected a failure near t = 1, got {other:?}"),
+        }
+    }
+}
