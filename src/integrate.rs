@@ -454,7 +454,10 @@ fn locate<const N: usize>(step: &Step<N>, e: &Event<'_, N>, g0: f64, g1: f64) ->
         }
         if e_len.abs() >= tol && fa.abs() > fb.abs() {
             let s = fb / fa;
-            let (p, q) = if a == c {
+            // Exact identity: a and c are the same stored point (secant case), not a tolerance test.
+            #[allow(clippy::float_cmp)]
+            let secant = a == c;
+            let (p, q) = if secant {
                 (2.0 * m * s, 1.0 - s)
             } else {
                 let q = fa / fc;
@@ -482,8 +485,8 @@ fn locate<const N: usize>(step: &Step<N>, e: &Event<'_, N>, g0: f64, g1: f64) ->
         fb = g(b);
     }
     // b and c bracket the root; return the side whose sign is the post-crossing one (that of g1).
-    let post = g1.signum();
-    let pick = if fb.signum() == post || fb == 0.0 {
+    let post_positive = g1 > 0.0;
+    let pick = if (fb > 0.0) == post_positive || fb == 0.0 {
         b
     } else {
         c
