@@ -1,3 +1,6 @@
 //! Physical models: pure functions of the state, built once per mission.
 
+pub mod aero;
 pub mod atmosphere;
+pub mod gravity;
+pub mod propulsion;
