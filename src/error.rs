@@ -20,6 +20,9 @@ pub enum Error {
     /// The integration could not go on (step-size underflow, non-finite state).
     #[error("{0}")]
     Numerical(String),
+    /// The flight could not reach its last burnout (impact first, say).
+    #[error("{0}")]
+    Flight(String),
     /// An output file could not be written.
     #[error("{path}: {source}")]
     Io {
@@ -44,7 +47,7 @@ impl Error {
     pub fn exit_code(&self) -> u8 {
         match self {
             Error::Input { .. } | Error::Invalid(_) => 2,
-            Error::Numerical(_) | Error::Io { .. } => 1,
+            Error::Numerical(_) | Error::Flight(_) | Error::Io { .. } => 1,
         }
     }
 }

@@ -14,7 +14,11 @@
 
 pub mod consts;
 pub mod integrate;
+pub mod mission;
 pub mod error;
 pub mod models;
+pub mod orbit;
+pub mod sim;
+pub mod vehicle;
 
 pub use error::{Error, Result};

@@ -27,6 +27,14 @@ pub enum AtmosphereModel {
 }
 
 impl AtmosphereModel {
+    /// Placeholder.
+    pub fn thesis() -> Self {
+        AtmosphereModel::Thesis
+    }
+    /// Placeholder.
+    pub fn ussa76() -> Self {
+        AtmosphereModel::Ussa76
+    }
     /// The state at geometric altitude `altitude_m` above the spherical Earth of radius R_E.
     pub fn at(&self, altitude_m: f64) -> AtmState {
         let t = 288.15;

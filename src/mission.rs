@@ -1,0 +1,676 @@
+//! Mission files: the raw TOML form ([`MissionFile`], every key with its unit in the name,
+//! unknown keys rejected) and the validated, SI-unit [`Mission`] the simulator trusts.
+//!
+//! Degrees, kilometres and optional defaults are converted here, once.
+
+use crate::error::{Error, Result};
+use crate::integrate::Settings;
+use crate::models::aero::{CdTable, Continuum, Drag, ThesisDrag};
+use crate::models::atmosphere::AtmosphereModel;
+use crate::models::gravity::{Gravity, GravityKind};
+use crate::models::propulsion::Engine;
+use crate::vehicle::{Payload, Stage, Vehicle};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Default orbit threshold: a flight is "orbit" when its osculating perigee at last burnout is
+/// at least this high, km (issue "Flight core").
+pub const DEFAULT_ORBIT_THRESHOLD_KM: f64 = 150.0;
+/// Default hold time of the thesis's launch convention, s (`MODEL.md` §8).
+pub const DEFAULT_HOLD_TIME_S: f64 = 5.0;
+/// Default relative tolerance of the integrator.
+pub const DEFAULT_RTOL: f64 = 1e-9;
+/// Default absolute tolerance of the integrator (m, m/s, kg alike).
+pub const DEFAULT_ATOL: f64 = 1e-6;
+/// Smallest initial speed accepted for `departure = "speed"`, m/s: below it the thrust
+/// direction (along the relative velocity) is ill-defined; use `hold` instead.
+pub const MIN_INITIAL_SPEED_M_S: f64 = 0.1;
+
+/// A mission file as written: launch site, launch, environment, vehicle.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionFile {
+    /// Mission name, shown in reports.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Minimum osculating perigee at last burnout for the outcome "orbit", km.
+    #[serde(default)]
+    pub orbit_threshold_km: Option<f64>,
+    /// Launch site.
+    pub site: SiteFile,
+    /// Launch direction and how the vehicle leaves the pad.
+    pub launch: LaunchFile,
+    /// Atmosphere and gravity.
+    #[serde(default)]
+    pub environment: EnvironmentFile,
+    /// Drag model.
+    #[serde(default)]
+    pub aerodynamics: AeroFile,
+    /// Integrator tolerances.
+    #[serde(default)]
+    pub integrator: IntegratorFile,
+    /// The payload carried by the last stage.
+    pub payload: PayloadFile,
+    /// Stages, first (lowest) first.
+    #[serde(default, rename = "stage")]
+    pub stages: Vec<StageFile>,
+}
+
+/// `[site]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SiteFile {
+    /// Geocentric latitude, degrees in [−90, 90].
+    pub latitude_deg: f64,
+    /// Longitude, degrees.
+    pub longitude_deg: f64,
+    /// Altitude above the spherical Earth (R_E = 6378.137 km), m.
+    #[serde(default)]
+    pub altitude_m: f64,
+}
+
+/// How the vehicle leaves the pad (`MODEL.md` §8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DepartureKind {
+    /// From rest, the relative velocity held along the launch direction for `hold_time_s`.
+    Hold,
+    /// From rest along a launcher rail of `rail_length_m`.
+    Rail,
+    /// With `initial_speed_m_s` along the launch direction.
+    Speed,
+}
+
+/// `[launch]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchFile {
+    /// Launch elevation (flight-path angle of the relative velocity), degrees in (0, 90].
+    pub elevation_deg: f64,
+    /// Launch azimuth from north toward east, degrees in [0, 360).
+    pub azimuth_deg: f64,
+    /// `hold` (default), `rail` or `speed`.
+    #[serde(default = "default_departure")]
+    pub departure: DepartureKind,
+    /// Hold duration for `hold`, s.
+    #[serde(default)]
+    pub hold_time_s: Option<f64>,
+    /// Rail length for `rail`, m.
+    #[serde(default)]
+    pub rail_length_m: Option<f64>,
+    /// Initial Earth-relative speed for `speed`, m/s.
+    #[serde(default)]
+    pub initial_speed_m_s: Option<f64>,
+}
+
+fn default_departure() -> DepartureKind {
+    DepartureKind::Hold
+}
+
+/// Atmosphere choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AtmosphereKind {
+    /// The thesis's 21-layer model (Tewari 2007).
+    #[default]
+    Thesis,
+    /// U.S. Standard Atmosphere 1976 (0–86 km; thesis layers above).
+    Ussa76,
+}
+
+/// `[environment]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentFile {
+    /// `thesis` (default) or `ussa76`.
+    #[serde(default)]
+    pub atmosphere: AtmosphereKind,
+    /// `point-mass`, `j2` or `j2-j4` (default).
+    #[serde(default = "default_gravity")]
+    pub gravity: GravityKind,
+    /// J2 override.
+    #[serde(default)]
+    pub j2: Option<f64>,
+    /// J3 override.
+    #[serde(default)]
+    pub j3: Option<f64>,
+    /// J4 override.
+    #[serde(default)]
+    pub j4: Option<f64>,
+}
+
+fn default_gravity() -> GravityKind {
+    GravityKind::J2J4
+}
+
+impl Default for EnvironmentFile {
+    fn default() -> Self {
+        EnvironmentFile {
+            atmosphere: AtmosphereKind::Thesis,
+            gravity: GravityKind::J2J4,
+            j2: None,
+            j3: None,
+            j4: None,
+        }
+    }
+}
+
+/// `[aerodynamics]`: the thesis's Cd model, every coefficient optional with the thesis's value
+/// as default; or a continuum `cd_table`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroFile {
+    /// Continuum Cd outside the transonic band (0.6).
+    pub cd_continuum: Option<f64>,
+    /// Continuum Cd in the transonic band (0.9).
+    pub cd_transonic: Option<f64>,
+    /// Lower edge of the band (0.85).
+    pub mach_transonic_low: Option<f64>,
+    /// Upper edge of the band (1.15).
+    pub mach_transonic_high: Option<f64>,
+    /// Continuum limit of Kn (0.0146).
+    pub knudsen_continuum_max: Option<f64>,
+    /// Free-molecular limit of Kn (14.5).
+    pub knudsen_free_molecular_min: Option<f64>,
+    /// Free-molecular Cd constant (1.75).
+    pub cd_free_molecular_base: Option<f64>,
+    /// Bridge angle, degrees (30).
+    pub bridge_angle_deg: Option<f64>,
+    /// Bridge offset (0.5113).
+    pub bridge_offset: Option<f64>,
+    /// A continuum Cd(Mach) table replacing the band.
+    pub cd_table: Option<CdTableFile>,
+}
+
+/// `cd_table = { mach = [...], cd = [...] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CdTableFile {
+    /// Mach numbers, strictly increasing, ≥ 0.
+    pub mach: Vec<f64>,
+    /// Cd at each Mach number, > 0.
+    pub cd: Vec<f64>,
+}
+
+/// `[integrator]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorFile {
+    /// Relative tolerance (default 1e-9).
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (default 1e-6).
+    pub atol: Option<f64>,
+    /// Largest step, s.
+    pub max_step_s: Option<f64>,
+}
+
+/// `[payload]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadFile {
+    /// Payload mass, kg.
+    pub mass_kg: f64,
+    /// Delay from last burnout to payload separation (thesis t_sc), s.
+    #[serde(default)]
+    pub separation_delay_s: f64,
+    /// Payload drag diameter after separation, m (default: the last stage's).
+    #[serde(default)]
+    pub diameter_m: Option<f64>,
+}
+
+/// `[[stage]]`: masses as propellant + structure, or as m0 (stack mass at ignition) + σ.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageFile {
+    /// Stage name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Propellant mass, kg.
+    pub propellant_mass_kg: Option<f64>,
+    /// Structural (inert) mass, kg.
+    pub structural_mass_kg: Option<f64>,
+    /// Stack mass at this stage's ignition (this stage and all above), kg (table 5.5's m0_k).
+    pub initial_mass_kg: Option<f64>,
+    /// Structural ratio σ = m_s / (m_s + m_p), in (0, 1).
+    pub structural_ratio: Option<f64>,
+    /// Specific impulse, s.
+    pub isp_s: f64,
+    /// Burn time, s (constant thrust). Omit with `thrust_curve`.
+    pub burn_time_s: Option<f64>,
+    /// Thrust-curve shape, scaled so its total impulse is Isp g0 m_p.
+    pub thrust_curve: Option<ThrustCurveFile>,
+    /// Delay from the previous stage's separation to ignition (t_i), s. Must be 0 for stage 1.
+    #[serde(default)]
+    pub ignition_delay_s: f64,
+    /// Delay from burnout to separation of this stage's structure (t_s), s.
+    #[serde(default)]
+    pub separation_delay_s: f64,
+    /// Drag reference diameter while this stage is the lowest, m (also Kn's length).
+    pub diameter_m: f64,
+    /// Drag reference area override, m² (default π d²/4).
+    pub reference_area_m2: Option<f64>,
+}
+
+/// `thrust_curve = { time_s = [...], thrust_n = [...] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ThrustCurveFile {
+    /// Times from ignition, s: from 0, strictly increasing; the last is the burn time.
+    pub time_s: Vec<f64>,
+    /// Thrust at each time, N (only the shape matters: it is rescaled).
+    pub thrust_n: Vec<f64>,
+}
+
+/// How the vehicle leaves the pad, validated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Departure {
+    /// From rest; relative velocity held along the launch direction for this long, s.
+    Hold {
+        /// Hold time, s.
+        time_s: f64,
+    },
+    /// From rest along a rail of this length, m.
+    Rail {
+        /// Rail length, m.
+        length_m: f64,
+    },
+    /// With this Earth-relative speed along the launch direction, m/s.
+    Speed {
+        /// Initial speed, m/s.
+        speed_m_s: f64,
+    },
+}
+
+/// A validated mission, SI units.
+#[derive(Debug, Clone)]
+pub struct Mission {
+    /// Mission name.
+    pub name: String,
+    /// The file it came from, if any.
+    pub source: Option<PathBuf>,
+    /// Site geocentric latitude, rad.
+    pub latitude_rad: f64,
+    /// Site longitude, rad.
+    pub longitude_rad: f64,
+    /// Site altitude, m.
+    pub altitude_m: f64,
+    /// Launch elevation, rad.
+    pub elevation_rad: f64,
+    /// Launch azimuth, rad.
+    pub azimuth_rad: f64,
+    /// How the vehicle leaves the pad.
+    pub departure: Departure,
+    /// Atmosphere choice.
+    pub atmosphere: AtmosphereKind,
+    /// Gravity field.
+    pub gravity: Gravity,
+    /// Drag model.
+    pub drag: Drag,
+    /// Integrator settings.
+    pub integrator: Settings,
+    /// Stages and payload.
+    pub vehicle: Vehicle,
+    /// Orbit threshold on the osculating perigee altitude, m.
+    pub orbit_threshold_m: f64,
+}
+
+impl Mission {
+    /// Reads, parses and validates a mission file.
+    pub fn load(path: &Path) -> Result<Mission> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::input(path, format!("cannot read the mission file: {e}")))?;
+        Self::parse(&text, Some(path))
+    }
+
+    /// Parses and validates mission text; `path` names it in errors.
+    pub fn parse(text: &str, path: Option<&Path>) -> Result<Mission> {
+        let shown = path.unwrap_or(Path::new("<mission>"));
+        let file: MissionFile = toml::from_str(text)
+            .map_err(|e| Error::input(shown, e.to_string().trim_end().to_string()))?;
+        Mission::from_file(file, path)
+    }
+
+    /// Validates a parsed file.
+    pub fn from_file(f: MissionFile, path: Option<&Path>) -> Result<Mission> {
+        let shown = path.unwrap_or(Path::new("<mission>")).to_path_buf();
+        let err = |m: String| Error::input(&shown, m);
+        let mut v = Check { errors: Vec::new() };
+
+        v.range("site.latitude_deg", f.site.latitude_deg, -90.0, 90.0);
+        v.finite("site.longitude_deg", f.site.longitude_deg);
+        v.range("site.altitude_m", f.site.altitude_m, -500.0, 100e3);
+        v.half_open("launch.elevation_deg", f.launch.elevation_deg, 0.0, 90.0);
+        v.finite("launch.azimuth_deg", f.launch.azimuth_deg);
+        let departure = match f.launch.departure {
+            DepartureKind::Hold => {
+                let t = f.launch.hold_time_s.unwrap_or(DEFAULT_HOLD_TIME_S);
+                v.non_negative("launch.hold_time_s", t);
+                Departure::Hold { time_s: t }
+            }
+            DepartureKind::Rail => match f.launch.rail_length_m {
+                Some(l) => {
+                    v.positive("launch.rail_length_m", l);
+                    Departure::Rail { length_m: l }
+                }
+                None => {
+                    v.errors
+                        .push("launch.rail_length_m is required with departure = \"rail\"".into());
+                    Departure::Rail { length_m: 1.0 }
+                }
+            },
+            DepartureKind::Speed => match f.launch.initial_speed_m_s {
+                Some(s) => {
+                    if !(s.is_finite() && s >= MIN_INITIAL_SPEED_M_S) {
+                        v.errors.push(format!(
+                            "launch.initial_speed_m_s must be ≥ {MIN_INITIAL_SPEED_M_S} m/s (got {s})"
+                        ));
+                    }
+                    Departure::Speed { speed_m_s: s }
+                }
+                None => {
+                    v.errors.push(
+                        "launch.initial_speed_m_s is required with departure = \"speed\"".into(),
+                    );
+                    Departure::Speed { speed_m_s: 1.0 }
+                }
+            },
+        };
+        for (key, given, kind) in [
+            ("hold_time_s", f.launch.hold_time_s.is_some(), DepartureKind::Hold),
+            ("rail_length_m", f.launch.rail_length_m.is_some(), DepartureKind::Rail),
+            ("initial_speed_m_s", f.launch.initial_speed_m_s.is_some(), DepartureKind::Speed),
+        ] {
+            if given && f.launch.departure != kind {
+                v.errors.push(format!(
+                    "launch.{key} is set but departure is {:?}; remove it or set departure = \"{}\"",
+                    f.launch.departure,
+                    format!("{kind:?}").to_lowercase()
+                ));
+            }
+        }
+
+        let orbit_threshold_km = f.orbit_threshold_km.unwrap_or(DEFAULT_ORBIT_THRESHOLD_KM);
+        v.range("orbit_threshold_km", orbit_threshold_km, -6378.0, 1e6);
+
+        // Environment.
+        let e = &f.environment;
+        let j = [
+            e.j2.unwrap_or(crate::consts::J2),
+            e.j3.unwrap_or(crate::consts::J3),
+            e.j4.unwrap_or(crate::consts::J4),
+        ];
+        for (k, x) in ["environment.j2", "environment.j3", "environment.j4"].iter().zip(j) {
+            v.range(k, x, -0.01, 0.01);
+        }
+        let gravity = Gravity::new(e.gravity, j);
+
+        // Aerodynamics.
+        let a = &f.aerodynamics;
+        let d = ThesisDrag::default();
+        let coeffs = ThesisDrag {
+            cd_continuum: a.cd_continuum.unwrap_or(d.cd_continuum),
+            cd_transonic: a.cd_transonic.unwrap_or(d.cd_transonic),
+            mach_transonic_low: a.mach_transonic_low.unwrap_or(d.mach_transonic_low),
+            mach_transonic_high: a.mach_transonic_high.unwrap_or(d.mach_transonic_high),
+            knudsen_continuum_max: a.knudsen_continuum_max.unwrap_or(d.knudsen_continuum_max),
+            knudsen_free_molecular_min: a
+                .knudsen_free_molecular_min
+                .unwrap_or(d.knudsen_free_molecular_min),
+            cd_free_molecular_base: a.cd_free_molecular_base.unwrap_or(d.cd_free_molecular_base),
+            bridge_angle_deg: a.bridge_angle_deg.unwrap_or(d.bridge_angle_deg),
+            bridge_offset: a.bridge_offset.unwrap_or(d.bridge_offset),
+        };
+        v.range("aerodynamics.cd_continuum", coeffs.cd_continuum, 0.0, 10.0);
+        v.range("aerodynamics.cd_transonic", coeffs.cd_transonic, 0.0, 10.0);
+        v.positive("aerodynamics.mach_transonic_low", coeffs.mach_transonic_low);
+        if coeffs.mach_transonic_high <= coeffs.mach_transonic_low {
+            v.errors.push(format!(
+                "aerodynamics.mach_transonic_high must be > mach_transonic_low ({}) (got {})",
+                coeffs.mach_transonic_low, coeffs.mach_transonic_high
+            ));
+        }
+        v.positive("aerodynamics.knudsen_continuum_max", coeffs.knudsen_continuum_max);
+        if coeffs.knudsen_free_molecular_min <= coeffs.knudsen_continuum_max {
+            v.errors.push(format!(
+                "aerodynamics.knudsen_free_molecular_min must be > knudsen_continuum_max ({}) (got {})",
+                coeffs.knudsen_continuum_max, coeffs.knudsen_free_molecular_min
+            ));
+        }
+        v.range("aerodynamics.cd_free_molecular_base", coeffs.cd_free_molecular_base, 0.0, 10.0);
+        v.half_open("aerodynamics.bridge_angle_deg", coeffs.bridge_angle_deg, 0.0, 90.0);
+        v.finite("aerodynamics.bridge_offset", coeffs.bridge_offset);
+        let continuum = match &a.cd_table {
+            None => Continuum::Band,
+            Some(t) => {
+                if t.mach.len() != t.cd.len() || t.mach.len() < 2 {
+                    v.errors.push(format!(
+                        "aerodynamics.cd_table: mach and cd need the same length ≥ 2 (got {} and {})",
+                        t.mach.len(),
+                        t.cd.len()
+                    ));
+                } else {
+                    if !(t.mach[0] >= 0.0 && t.mach.windows(2).all(|w| w[1] > w[0])) {
+                        v.errors.push(
+                            "aerodynamics.cd_table.mach must start ≥ 0 and increase strictly"
+                                .into(),
+                        );
+                    }
+                    if !t.cd.iter().all(|c| c.is_finite() && *c > 0.0) {
+                        v.errors.push("aerodynamics.cd_table.cd values must be > 0".into());
+                    }
+                }
+                Continuum::Table(CdTable {
+                    mach: t.mach.clone(),
+                    cd: t.cd.clone(),
+                })
+            }
+        };
+        let drag = Drag::new(coeffs, continuum);
+
+        // Integrator.
+        let i = &f.integrator;
+        let rtol = i.rtol.unwrap_or(DEFAULT_RTOL);
+        let atol = i.atol.unwrap_or(DEFAULT_ATOL);
+        v.range("integrator.rtol", rtol, 1e-14, 1e-2);
+        v.range("integrator.atol", atol, 1e-14, 1e3);
+        let h_max = i.max_step_s.unwrap_or(f64::INFINITY);
+        if i.max_step_s.is_some() {
+            v.positive("integrator.max_step_s", h_max);
+        }
+        let integrator = Settings {
+            rtol,
+            atol,
+            h_max,
+            ..Settings::default()
+        };
+
+        // Vehicle.
+        v.positive("payload.mass_kg", f.payload.mass_kg);
+        v.non_negative("payload.separation_delay_s", f.payload.separation_delay_s);
+        if let Some(dm) = f.payload.diameter_m {
+            v.positive("payload.diameter_m", dm);
+        }
+        if f.stages.is_empty() {
+            v.errors
+                .push("the stage list is empty: give at least one [[stage]] block".into());
+        }
+        let n = f.stages.len();
+        let mut stages_rev: Vec<Stage> = Vec::with_capacity(n);
+        let mut above = f.payload.mass_kg;
+        for (k, s) in f.stages.iter().enumerate().rev() {
+            let p = format!("stage {}", k + 1);
+            let key = |name: &str| format!("{p}: {name}");
+            let (mp, ms) = match (
+                s.propellant_mass_kg,
+                s.structural_mass_kg,
+                s.initial_mass_kg,
+                s.structural_ratio,
+            ) {
+                (Some(mp), Some(ms), None, None) => {
+                    v.positive(&key("propellant_mass_kg"), mp);
+                    v.positive(&key("structural_mass_kg"), ms);
+                    (mp, ms)
+                }
+                (None, None, Some(m0), Some(sigma)) => {
+                    v.open(&key("structural_ratio"), sigma, 0.0, 1.0);
+                    let gross = m0 - above;
+                    if !(gross > 0.0) {
+                        v.errors.push(format!(
+                            "{p}: initial_mass_kg must exceed the mass above it ({above:.3} kg) (got {m0})"
+                        ));
+                    }
+                    (gross * (1.0 - sigma), gross * sigma)
+                }
+                _ => {
+                    v.errors.push(format!(
+                        "{p}: give either propellant_mass_kg and structural_mass_kg, or initial_mass_kg and structural_ratio"
+                    ));
+                    (1.0, 1.0)
+                }
+            };
+            v.range(&key("isp_s"), s.isp_s, 1.0, 1000.0);
+            let engine = match (&s.burn_time_s, &s.thrust_curve) {
+                (Some(tb), None) => {
+                    v.positive(&key("burn_time_s"), *tb);
+                    Engine::constant(s.isp_s, mp, *tb)
+                }
+                (None, Some(c)) => {
+                    let ok = c.time_s.len() == c.thrust_n.len()
+                        && c.time_s.len() >= 2
+                        && c.time_s[0].abs() < 1e-12
+                        && c.time_s.windows(2).all(|w| w[1] > w[0])
+                        && c.thrust_n.iter().all(|t| t.is_finite() && *t >= 0.0)
+                        && c.thrust_n.iter().any(|t| *t > 0.0);
+                    if !ok {
+                        v.errors.push(format!(
+                            "{p}: thrust_curve needs time_s from 0, strictly increasing, and as many thrust_n values ≥ 0, not all 0 (got {} times, {} thrusts)",
+                            c.time_s.len(),
+                            c.thrust_n.len()
+                        ));
+                        Engine::constant(s.isp_s, mp, 1.0)
+                    } else {
+                        Engine::from_table(s.isp_s, mp, c.time_s.clone(), &c.thrust_n)
+                    }
+                }
+                _ => {
+                    v.errors.push(format!(
+                        "{p}: give exactly one of burn_time_s and thrust_curve"
+                    ));
+                    Engine::constant(s.isp_s, mp, 1.0)
+                }
+            };
+            if k == 0 && s.ignition_delay_s.abs() > 0.0 {
+                v.errors.push(format!(
+                    "{p}: ignition_delay_s must be 0 for the first stage (it ignites at liftoff, t = 0) (got {})",
+                    s.ignition_delay_s
+                ));
+            }
+            v.non_negative(&key("ignition_delay_s"), s.ignition_delay_s);
+            v.non_negative(&key("separation_delay_s"), s.separation_delay_s);
+            if k + 1 == n && s.separation_delay_s.abs() > 0.0 {
+                v.errors.push(format!(
+                    "{p}: separation_delay_s must be 0 for the last stage (its structure leaves with the payload: set payload.separation_delay_s) (got {})",
+                    s.separation_delay_s
+                ));
+            }
+            v.positive(&key("diameter_m"), s.diameter_m);
+            let area = s
+                .reference_area_m2
+                .unwrap_or(std::f64::consts::PI * s.diameter_m * s.diameter_m / 4.0);
+            v.positive(&key("reference_area_m2"), area);
+            above += mp + ms;
+            stages_rev.push(Stage {
+                name: s.name.clone().unwrap_or_else(|| format!("stage {}", k + 1)),
+                propellant_mass_kg: mp,
+                structural_mass_kg: ms,
+                engine,
+                ignition_delay_s: s.ignition_delay_s,
+                separation_delay_s: s.separation_delay_s,
+                reference_area_m2: area,
+                diameter_m: s.diameter_m,
+            });
+        }
+        stages_rev.reverse();
+        if !v.errors.is_empty() {
+            return Err(err(v.errors.join("; ")));
+        }
+        let last_d = stages_rev.last().map(|s| s.diameter_m).unwrap_or(1.0);
+        let pd = f.payload.diameter_m.unwrap_or(last_d);
+        let vehicle = Vehicle {
+            stages: stages_rev,
+            payload: Payload {
+                mass_kg: f.payload.mass_kg,
+                separation_delay_s: f.payload.separation_delay_s,
+                diameter_m: pd,
+                reference_area_m2: std::f64::consts::PI * pd * pd / 4.0,
+            },
+        };
+        Ok(Mission {
+            name: f.name,
+            source: path.map(Path::to_path_buf),
+            latitude_rad: f.site.latitude_deg.to_radians(),
+            longitude_rad: f.site.longitude_deg.to_radians(),
+            altitude_m: f.site.altitude_m,
+            elevation_rad: f.launch.elevation_deg.to_radians(),
+            azimuth_rad: f.launch.azimuth_deg.to_radians(),
+            departure,
+            atmosphere: e.atmosphere,
+            gravity,
+            drag,
+            integrator,
+            vehicle,
+            orbit_threshold_m: orbit_threshold_km * 1e3,
+        })
+    }
+
+    /// The atmosphere model object for this mission.
+    pub fn atmosphere_model(&self) -> AtmosphereModel {
+        match self.atmosphere {
+            AtmosphereKind::Thesis => AtmosphereModel::thesis(),
+            AtmosphereKind::Ussa76 => AtmosphereModel::ussa76(),
+        }
+    }
+}
+
+/// Collects every range violation so one run reports them all.
+struct Check {
+    errors: Vec<String>,
+}
+
+impl Check {
+    fn finite(&mut self, key: &str, x: f64) {
+        if !x.is_finite() {
+            self.errors.push(format!("{key} must be a finite number (got {x})"));
+        }
+    }
+    fn positive(&mut self, key: &str, x: f64) {
+        if !(x.is_finite() && x > 0.0) {
+            self.errors.push(format!("{key} must be > 0 (got {x})"));
+        }
+    }
+    fn non_negative(&mut self, key: &str, x: f64) {
+        if !(x.is_finite() && x >= 0.0) {
+            self.errors.push(format!("{key} must be ≥ 0 (got {x})"));
+        }
+    }
+    fn range(&mut self, key: &str, x: f64, lo: f64, hi: f64) {
+        if !(x.is_finite() && x >= lo && x <= hi) {
+            self.errors
+                .push(format!("{key} must be in [{lo}, {hi}] (got {x})"));
+        }
+    }
+    fn open(&mut self, key: &str, x: f64, lo: f64, hi: f64) {
+        if !(x.is_finite() && x > lo && x < hi) {
+            self.errors
+                .push(format!("{key} must be in ({lo}, {hi}) (got {x})"));
+        }
+    }
+    fn half_open(&mut self, key: &str, x: f64, lo: f64, hi: f64) {
+        if !(x.is_finite() && x > lo && x <= hi) {
+            self.errors
+                .push(format!("{key} must be in ({lo}, {hi}] (got {x})"));
+        }
+    }
+}

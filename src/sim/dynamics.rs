@@ -1,0 +1,355 @@
+//! Equations of motion: a 3-DOF point mass over the rotating Earth, thrust along the velocity
+//! relative to the air (gravity turn, no lift), in two formulations that share every force model:
+//!
+//! * **Cartesian** (primary, singularity-free): position and velocity in an Earth-centred
+//!   inertial frame whose x axis is the Earth-fixed x axis at t = 0, z along the rotation axis.
+//! * **Spherical** (the thesis's eqs 4.61–4.83 as corrected in `MODEL.md` §7): radius,
+//!   geocentric latitude, Earth-fixed longitude, relative speed, flight-path angle, azimuth.
+//!
+//! Each has a *free* system (N = 10) and a *held* system (N = 9) for the launch phase, in which
+//! the relative velocity stays along the launch direction in the local horizontal frame
+//! (`MODEL.md` §8); the launcher's guiding force is then the constraint force.
+//!
+//! Every state carries, after the mass, three loss integrals along the inertial velocity:
+//! gravity `∫ −v̂_I·g dt`, drag `∫ (D/m) v̂_I·û dt` and steering `∫ [T/m (1 − v̂_I·û) − v̂_I·N/m] dt`
+//! (û the thrust direction, N the launcher's constraint force), so that
+//! `|v_I(t)| = |v_I(0)| + Σ v_e ln(m0/mf) − gravity − drag − steering` holds exactly.
+
+use crate::consts::{OMEGA_EARTH_RAD_S, R_EARTH_M};
+use crate::integrate::System;
+use crate::models::aero::{flow, Drag, Flow};
+use crate::models::atmosphere::{AtmState, AtmosphereModel};
+use crate::models::gravity::Gravity;
+use crate::models::propulsion::Engine;
+use nalgebra::{SVector, Vector3};
+
+/// Free-flight state size: position/velocity (6) or (r, δ, λ, v, φ, A), mass, three losses.
+pub const NF: usize = 10;
+/// Held-launch state size: position (3) or (r, δ, λ), speed, mass, three losses, distance.
+pub const NH: usize = 9;
+/// Index of the mass in a free state.
+pub const IM_F: usize = 6;
+/// Index of the first loss integral in a free state.
+pub const IL_F: usize = 7;
+/// Index of the mass in a held state.
+pub const IM_H: usize = 4;
+/// Index of the first loss integral in a held state.
+pub const IL_H: usize = 5;
+/// Index of the distance travelled in a held state.
+pub const IS_H: usize = 8;
+
+/// The models a flight uses, built once.
+#[derive(Debug, Clone)]
+pub struct Models {
+    /// Atmosphere.
+    pub atmosphere: AtmosphereModel,
+    /// Gravity.
+    pub gravity: Gravity,
+    /// Drag.
+    pub drag: Drag,
+}
+
+/// The discrete configuration of one integration arc.
+#[derive(Clone, Copy)]
+pub struct Phase<'a> {
+    /// The engine burning and its ignition time, s.
+    pub burning: Option<(&'a Engine, f64)>,
+    /// Drag reference area, m².
+    pub area_m2: f64,
+    /// Knudsen characteristic length, m.
+    pub length_m: f64,
+    /// Which side of the transonic band's Cd jump the arc is on.
+    pub transonic: bool,
+    /// Launch flight-path angle and azimuth, rad (used by held systems).
+    pub launch: (f64, f64),
+}
+
+/// Forces at one instant.
+#[derive(Clone, Copy, Debug)]
+pub struct Loads {
+    /// Air state.
+    pub atm: AtmState,
+    /// Flow state.
+    pub flow: Flow,
+    /// Drag coefficient.
+    pub cd: f64,
+    /// Thrust, N.
+    pub thrust_n: f64,
+    /// Drag, N.
+    pub drag_n: f64,
+    /// Propellant flow, kg/s.
+    pub mass_flow_kg_s: f64,
+}
+
+impl Models {
+    /// Thrust, drag and mass flow at time `t`, altitude `alt_m`, relative speed `v_m_s`.
+    #[inline]
+    pub fn loads(&self, ph: &Phase<'_>, t: f64, alt_m: f64, v_m_s: f64) -> Loads {
+        let atm = self.atmosphere.at(alt_m);
+        let fl = flow(&atm, v_m_s, ph.length_m);
+        let cd = self.drag.cd(&fl, ph.transonic);
+        let (thrust_n, mass_flow_kg_s) = match ph.burning {
+            Some((e, t_ign)) => (e.thrust_n(t - t_ign), e.mass_flow_kg_s(t - t_ign)),
+            None => (0.0, 0.0),
+        };
+        Loads {
+            atm,
+            flow: fl,
+            cd,
+            thrust_n,
+            drag_n: fl.dynamic_pressure_pa * ph.area_m2 * cd,
+            mass_flow_kg_s,
+        }
+    }
+}
+
+/// Unit vectors of the local horizontal frame (up, east, north) at an inertial position.
+#[inline]
+pub fn local_frame(r: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let rn = r.norm();
+    let up = r / rn;
+    let rho = (up.x * up.x + up.y * up.y).sqrt();
+    // At the poles east is undefined; any horizontal direction will do for a measure-zero set.
+    let east = if rho > 1e-12 {
+        Vector3::new(-up.y / rho, up.x / rho, 0.0)
+    } else {
+        Vector3::new(0.0, 1.0, 0.0)
+    };
+    let north = up.cross(&east);
+    (up, east, north)
+}
+
+/// ω × r for the Earth's rotation about +z.
+#[inline]
+pub fn omega_cross(r: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(-OMEGA_EARTH_RAD_S * r.y, OMEGA_EARTH_RAD_S * r.x, 0.0)
+}
+
+/// Constraint (launcher) acceleration components that keep φ and A fixed: the free-flight
+/// `v φ̇` and `v cos φ Ȧ` of `MODEL.md` §7 with the sign reversed, along e_φ = ∂û/∂φ and
+/// e_A = (∂û/∂A)/cos φ. Arguments: radius, sin/cos latitude, speed, φ, A, g_c, g_δ.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn hold_constraint(
+    r: f64,
+    sd: f64,
+    cdl: f64,
+    v: f64,
+    phi: f64,
+    az: f64,
+    g_c: f64,
+    g_d: f64,
+) -> (f64, f64) {
+    let w = OMEGA_EARTH_RAD_S;
+    let (sp, cp) = phi.sin_cos();
+    let (sa, ca) = az.sin_cos();
+    let v_phidot = (v * v / r) * cp - g_c * cp - g_d * sp * ca
+        + 2.0 * w * v * sa * cdl
+        + w * w * r * cdl * (cp * cdl + sp * ca * sd);
+    let v_cos_adot = (v * v / r) * cp * cp * sa * sd / cdl - g_d * sa + w * w * r * sa * sd * cdl
+        - 2.0 * w * v * (sp * ca * cdl - cp * sd);
+    (-v_phidot, -v_cos_adot)
+}
+
+/// Cartesian free flight.
+pub struct CartesianFree<'a> {
+    /// Models.
+    pub models: &'a Models,
+    /// Phase.
+    pub phase: Phase<'a>,
+}
+
+impl System<NF> for CartesianFree<'_> {
+    #[inline]
+    fn derivs(&self, t: f64, y: &SVector<f64, NF>) -> SVector<f64, NF> {
+        let r = Vector3::new(y[0], y[1], y[2]);
+        let v = Vector3::new(y[3], y[4], y[5]);
+        let m = y[IM_F];
+        let rn = r.norm();
+        let v_rel = v - omega_cross(&r);
+        let vr = v_rel.norm();
+        let l = self.models.loads(&self.phase, t, rn - R_EARTH_M, vr);
+        let u = if vr > 0.0 { v_rel / vr } else { v / v.norm() };
+        let g = self.models.gravity.acceleration(&r);
+        let a = u * ((l.thrust_n - l.drag_n) / m) + g;
+        let vi = v / v.norm();
+        let cos_iu = vi.dot(&u);
+        let mut d = SVector::<f64, NF>::zeros();
+        d[0] = v.x;
+        d[1] = v.y;
+        d[2] = v.z;
+        d[3] = a.x;
+        d[4] = a.y;
+        d[5] = a.z;
+        d[IM_F] = -l.mass_flow_kg_s;
+        d[IL_F] = -vi.dot(&g);
+        d[IL_F + 1] = l.drag_n / m * cos_iu;
+        d[IL_F + 2] = l.thrust_n / m * (1.0 - cos_iu);
+        d
+    }
+}
+
+/// Cartesian held launch: y = [r (3), v, m, losses (3), s].
+pub struct CartesianHold<'a> {
+    /// Models.
+    pub models: &'a Models,
+    /// Phase.
+    pub phase: Phase<'a>,
+}
+
+impl CartesianHold<'_> {
+    /// The launch direction (unit, inertial components) at position `r`.
+    #[inline]
+    pub fn direction(launch: (f64, f64), r: &Vector3<f64>) -> Vector3<f64> {
+        let (up, east, north) = local_frame(r);
+        let (sp, cp) = launch.0.sin_cos();
+        let (sa, ca) = launch.1.sin_cos();
+        up * sp + east * (cp * sa) + north * (cp * ca)
+    }
+}
+
+impl System<NH> for CartesianHold<'_> {
+    #[inline]
+    fn derivs(&self, t: f64, y: &SVector<f64, NH>) -> SVector<f64, NH> {
+        let r = Vector3::new(y[0], y[1], y[2]);
+        let v = y[3];
+        let m = y[IM_H];
+        let rn = r.norm();
+        let (up, east, north) = local_frame(&r);
+        let (phi, az) = self.phase.launch;
+        let (sp, cp) = phi.sin_cos();
+        let (sa, ca) = az.sin_cos();
+        let u = up * sp + east * (cp * sa) + north * (cp * ca);
+        let l = self.models.loads(&self.phase, t, rn - R_EARTH_M, v.abs());
+        let sd = up.z;
+        let cdl = (1.0 - sd * sd).sqrt();
+        let lg = self.models.gravity.local(rn, sd, cdl);
+        let g = up * (-lg.g_c) + north * lg.g_delta;
+        let wxr = omega_cross(&r);
+        // ω × (ω × r) = −ω² (x, y, 0).
+        let w2 = OMEGA_EARTH_RAD_S * OMEGA_EARTH_RAD_S;
+        let wwr = Vector3::new(-w2 * r.x, -w2 * r.y, 0.0);
+        let vdot = (l.thrust_n - l.drag_n) / m + u.dot(&g) - u.dot(&wwr);
+        let v_i = u * v + wxr;
+        let vi = v_i / v_i.norm();
+        let (n_phi, n_az) = hold_constraint(rn, sd, cdl, v, phi, az, lg.g_c, lg.g_delta);
+        let e_phi = up * cp - east * (sp * sa) - north * (sp * ca);
+        let e_az = east * ca - north * sa;
+        let n_acc = e_phi * n_phi + e_az * n_az;
+        let cos_iu = vi.dot(&u);
+        let mut d = SVector::<f64, NH>::zeros();
+        d[0] = v_i.x;
+        d[1] = v_i.y;
+        d[2] = v_i.z;
+        d[3] = vdot;
+        d[IM_H] = -l.mass_flow_kg_s;
+        d[IL_H] = -vi.dot(&g);
+        d[IL_H + 1] = l.drag_n / m * cos_iu;
+        d[IL_H + 2] = l.thrust_n / m * (1.0 - cos_iu) - vi.dot(&n_acc);
+        d[IS_H] = v;
+        d
+    }
+}
+
+/// Inertial velocity (up, east, north components) and thrust direction of a spherical state.
+#[inline]
+fn spherical_dirs(
+    r: f64,
+    cdl: f64,
+    v: f64,
+    phi: f64,
+    az: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (sp, cp) = phi.sin_cos();
+    let (sa, ca) = az.sin_cos();
+    let u = Vector3::new(sp, cp * sa, cp * ca);
+    let vi = u * v + Vector3::new(0.0, OMEGA_EARTH_RAD_S * r * cdl, 0.0);
+    (u, vi)
+}
+
+/// Spherical free flight (`MODEL.md` §7): y = [r, δ, λ, v, φ, A, m, losses (3)].
+pub struct SphericalFree<'a> {
+    /// Models.
+    pub models: &'a Models,
+    /// Phase.
+    pub phase: Phase<'a>,
+}
+
+impl System<NF> for SphericalFree<'_> {
+    #[inline]
+    fn derivs(&self, t: f64, y: &SVector<f64, NF>) -> SVector<f64, NF> {
+        let (r, dl, v, phi, az, m) = (y[0], y[1], y[3], y[4], y[5], y[IM_F]);
+        let w = OMEGA_EARTH_RAD_S;
+        let (sd, cdl) = dl.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        let (sa, ca) = az.sin_cos();
+        let l = self.models.loads(&self.phase, t, r - R_EARTH_M, v);
+        let lg = self.models.gravity.local(r, sd, cdl);
+        let (g_c, g_d) = (lg.g_c, lg.g_delta);
+        let mut d = SVector::<f64, NF>::zeros();
+        d[0] = v * sp;
+        d[1] = v * cp * ca / r;
+        d[2] = v * cp * sa / (r * cdl);
+        d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp + g_d * cp * ca
+            + w * w * r * cdl * (sp * cdl - cp * ca * sd);
+        d[4] = ((v * v / r) * cp - g_c * cp - g_d * sp * ca
+            + 2.0 * w * v * sa * cdl
+            + w * w * r * cdl * (cp * cdl + sp * ca * sd))
+            / v;
+        d[5] = ((v * v / r) * cp * cp * sa * sd / cdl - g_d * sa + w * w * r * sa * sd * cdl
+            - 2.0 * w * v * (sp * ca * cdl - cp * sd))
+            / (v * cp);
+        d[IM_F] = -l.mass_flow_kg_s;
+        let (u, vi) = spherical_dirs(r, cdl, v, phi, az);
+        let vi = vi / vi.norm();
+        let g = Vector3::new(-g_c, 0.0, g_d);
+        let cos_iu = vi.dot(&u);
+        d[IL_F] = -vi.dot(&g);
+        d[IL_F + 1] = l.drag_n / m * cos_iu;
+        d[IL_F + 2] = l.thrust_n / m * (1.0 - cos_iu);
+        d
+    }
+}
+
+/// Spherical held launch: y = [r, δ, λ, v, m, losses (3), s], φ and A fixed.
+pub struct SphericalHold<'a> {
+    /// Models.
+    pub models: &'a Models,
+    /// Phase.
+    pub phase: Phase<'a>,
+}
+
+impl System<NH> for SphericalHold<'_> {
+    #[inline]
+    fn derivs(&self, t: f64, y: &SVector<f64, NH>) -> SVector<f64, NH> {
+        let (r, dl, v, m) = (y[0], y[1], y[3], y[IM_H]);
+        let (phi, az) = self.phase.launch;
+        let w = OMEGA_EARTH_RAD_S;
+        let (sd, cdl) = dl.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        let (sa, ca) = az.sin_cos();
+        let l = self.models.loads(&self.phase, t, r - R_EARTH_M, v.abs());
+        let lg = self.models.gravity.local(r, sd, cdl);
+        let (g_c, g_d) = (lg.g_c, lg.g_delta);
+        let mut d = SVector::<f64, NH>::zeros();
+        d[0] = v * sp;
+        d[1] = v * cp * ca / r;
+        d[2] = v * cp * sa / (r * cdl);
+        d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp + g_d * cp * ca
+            + w * w * r * cdl * (sp * cdl - cp * ca * sd);
+        d[IM_H] = -l.mass_flow_kg_s;
+        let (u, vi) = spherical_dirs(r, cdl, v, phi, az);
+        let vi = vi / vi.norm();
+        let g = Vector3::new(-g_c, 0.0, g_d);
+        let (n_phi, n_az) = hold_constraint(r, sd, cdl, v, phi, az, g_c, g_d);
+        let e_phi = Vector3::new(cp, -sp * sa, -sp * ca);
+        let e_az = Vector3::new(0.0, ca, -sa);
+        let n_acc = e_phi * n_phi + e_az * n_az;
+        let cos_iu = vi.dot(&u);
+        d[IL_H] = -vi.dot(&g);
+        d[IL_H + 1] = l.drag_n / m * cos_iu;
+        d[IL_H + 2] = l.thrust_n / m * (1.0 - cos_iu) - vi.dot(&n_acc);
+        d[IS_H] = v;
+        d
+    }
+}

@@ -1,0 +1,886 @@
+//! Flight simulation: the sequence of integration arcs, restarted at every discontinuity
+//! (ignition, burnout, separation, end of the launch hold, the Cd jumps at the transonic band's
+//! edges), with apogee and impact located as events on the dense output.
+
+pub mod dynamics;
+
+use crate::consts::{MU_EARTH_M3_S2, OMEGA_EARTH_RAD_S, R_EARTH_M};
+use crate::error::{Error, Result};
+use crate::integrate::{integrate, Direction, Event, IntegrationError, Settings, Stats, Step, Stop, System};
+use crate::mission::{Departure, Mission};
+use crate::orbit::Elements;
+use crate::vehicle::SequenceEvent;
+use dynamics::{
+    local_frame, omega_cross, CartesianFree, CartesianHold, Models, Phase, SphericalFree,
+    SphericalHold, IL_F, IL_H, IM_F, IM_H, IS_H, NF, NH,
+};
+use nalgebra::{SVector, Vector3};
+
+/// Which equations of motion to integrate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// Inertial Cartesian position and velocity (singularity-free; the default).
+    #[default]
+    Cartesian,
+    /// The thesis's spherical equations (singular at v = 0, vertical flight and the poles).
+    Spherical,
+}
+
+/// How far to fly.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Until {
+    /// Impact for a suborbital flight; the first apogee after last burnout for an orbital one.
+    #[default]
+    Auto,
+    /// Altitude 0 (capped at [`MAX_COAST_S`] after last burnout).
+    Impact,
+    /// The first apogee after last burnout.
+    Apogee,
+    /// Last burnout.
+    Burnout,
+    /// A time since liftoff, s.
+    Time(f64),
+}
+
+/// Longest flight after last burnout when waiting for an impact that may never come, s (1 day).
+pub const MAX_COAST_S: f64 = 86_400.0;
+
+/// Options of one flight.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FlyOptions {
+    /// Equations of motion.
+    pub formulation: Formulation,
+    /// Where to stop.
+    pub until: Until,
+    /// Record a trajectory sample every this many seconds (plus one at each event).
+    pub sample_dt_s: Option<f64>,
+    /// Track maximum dynamic pressure and Mach number (a few extra model evaluations a step).
+    pub track_extrema: bool,
+}
+
+/// The kinematic state at one instant, inertial frame, SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Snapshot {
+    /// Time since liftoff, s.
+    pub t: f64,
+    /// Position, m.
+    pub r: Vector3<f64>,
+    /// Inertial velocity, m/s.
+    pub v_inertial: Vector3<f64>,
+    /// Velocity relative to the rotating Earth (and air), m/s.
+    pub v_relative: Vector3<f64>,
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Gravity, drag and steering loss integrals, m/s.
+    pub losses: [f64; 3],
+}
+
+impl Snapshot {
+    /// Altitude over the spherical Earth of radius R_E, m.
+    pub fn altitude_m(&self) -> f64 {
+        self.r.norm() - R_EARTH_M
+    }
+    /// Geocentric latitude, rad.
+    pub fn latitude_rad(&self) -> f64 {
+        (self.r.z / self.r.norm()).asin()
+    }
+    /// Earth-fixed longitude in (−π, π], rad.
+    pub fn longitude_rad(&self) -> f64 {
+        let l = self.r.y.atan2(self.r.x) - OMEGA_EARTH_RAD_S * self.t;
+        (l + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+    }
+    /// Flight-path angle of the relative velocity above the local horizontal, rad.
+    pub fn flight_path_angle_rad(&self) -> f64 {
+        fpa(&self.r, &self.v_relative)
+    }
+    /// Flight-path angle of the inertial velocity, rad.
+    pub fn flight_path_angle_inertial_rad(&self) -> f64 {
+        fpa(&self.r, &self.v_inertial)
+    }
+    /// Azimuth of the relative velocity from north toward east, rad in [0, 2π).
+    pub fn azimuth_rad(&self) -> f64 {
+        let (_, east, north) = local_frame(&self.r);
+        self.v_relative
+            .dot(&east)
+            .atan2(self.v_relative.dot(&north))
+            .rem_euclid(2.0 * std::f64::consts::PI)
+    }
+    /// Osculating elements.
+    pub fn elements(&self) -> Elements {
+        Elements::from_state(&self.r, &self.v_inertial, MU_EARTH_M3_S2)
+    }
+}
+
+fn fpa(r: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
+    let vn = v.norm();
+    if vn > 0.0 {
+        (r.dot(v) / (r.norm() * vn)).clamp(-1.0, 1.0).asin()
+    } else {
+        0.0
+    }
+}
+
+/// A named event of the flight.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlightEvent {
+    /// What happened: `liftoff`, `end of hold`, `rail exit`, `stage 2 ignition`,
+    /// `stage 1 burnout`, `stage 1 separation`, `payload separation`, `Mach 0.85`, `apogee`, …
+    pub name: String,
+    /// State then.
+    pub state: Snapshot,
+}
+
+/// One row of the recorded trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
+    /// State.
+    pub state: Snapshot,
+    /// Thrust, N.
+    pub thrust_n: f64,
+    /// Drag, N.
+    pub drag_n: f64,
+    /// Mach number.
+    pub mach: f64,
+    /// Knudsen number.
+    pub knudsen: f64,
+    /// Dynamic pressure, Pa.
+    pub dynamic_pressure_pa: f64,
+    /// The event at this row, if any.
+    pub event: Option<String>,
+}
+
+/// ΔV budget to last burnout, m/s (thesis eqs 4.8–4.16; losses taken along the inertial
+/// velocity so that the budget closes exactly, see [`dynamics`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Budget {
+    /// Σ v_e ln(m_ignition / m_burnout) over the burns flown.
+    pub ideal_m_s: f64,
+    /// ∫ −v̂_I·g dt.
+    pub gravity_loss_m_s: f64,
+    /// ∫ (D/m) v̂_I·û dt.
+    pub drag_loss_m_s: f64,
+    /// Thrust not along the inertial velocity, and the launcher's guiding force.
+    pub steering_loss_m_s: f64,
+    /// ω r cos δ at the launch site (eq 4.8).
+    pub earth_rotation_gain_m_s: f64,
+    /// |v_I| at liftoff.
+    pub initial_inertial_speed_m_s: f64,
+    /// |v_I| at last burnout.
+    pub final_inertial_speed_m_s: f64,
+}
+
+impl Budget {
+    /// `initial + ideal − losses − final`: zero up to integration error.
+    pub fn closure_error_m_s(&self) -> f64 {
+        self.initial_inertial_speed_m_s + self.ideal_m_s
+            - self.gravity_loss_m_s
+            - self.drag_loss_m_s
+            - self.steering_loss_m_s
+            - self.final_inertial_speed_m_s
+    }
+}
+
+/// Why the flight stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EndReason {
+    /// Altitude reached 0.
+    Impact,
+    /// First apogee after last burnout.
+    Apogee,
+    /// Last burnout.
+    Burnout,
+    /// The requested time.
+    Time,
+    /// [`MAX_COAST_S`] after last burnout without impact.
+    CoastLimit,
+}
+
+/// A flown trajectory and its summary.
+#[derive(Clone, Debug)]
+pub struct Flight {
+    /// Events in time order.
+    pub events: Vec<FlightEvent>,
+    /// State at the last stage's burnout.
+    pub burnout: Snapshot,
+    /// Osculating elements at last burnout.
+    pub elements: Elements,
+    /// Highest altitude on the flown trajectory and its time, (m, s).
+    pub max_altitude: (f64, f64),
+    /// Maximum dynamic pressure and its time, (Pa, s) (zero unless tracked).
+    pub max_dynamic_pressure: (f64, f64),
+    /// Maximum Mach number and its time (zero unless tracked).
+    pub max_mach: (f64, f64),
+    /// ΔV budget to last burnout.
+    pub budget: Budget,
+    /// Integrator work.
+    pub stats: Stats,
+    /// Recorded trajectory (empty unless sampling was asked for).
+    pub samples: Vec<Sample>,
+    /// Final state.
+    pub end: Snapshot,
+    /// Why it stopped.
+    pub end_reason: EndReason,
+}
+
+/// A mission ready to fly: models built once, immutable, shareable across threads.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    /// The mission.
+    pub mission: Mission,
+    /// Its models.
+    pub models: Models,
+    timeline: Vec<(f64, SequenceEvent)>,
+}
+
+/// The two integration states: held launch or free flight.
+#[derive(Clone, Copy)]
+enum Y {
+    Hold(SVector<f64, NH>),
+    Free(SVector<f64, NF>),
+}
+
+/// What one formulation needs to provide to the flight driver.
+trait Form {
+    type Free<'a>: System<NF>;
+    type Hold<'a>: System<NH>;
+    fn free<'a>(m: &'a Models, ph: Phase<'a>) -> Self::Free<'a>;
+    fn hold<'a>(m: &'a Models, ph: Phase<'a>) -> Self::Hold<'a>;
+    fn snap_free(t: f64, y: &SVector<f64, NF>) -> Snapshot;
+    fn snap_hold(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot;
+    /// Radial distance of a free state (for the impact event, cheap).
+    fn radius_free(y: &SVector<f64, NF>) -> f64;
+    fn radius_hold(y: &SVector<f64, NH>) -> f64;
+    fn hold_to_free(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF>;
+    fn initial_hold(r0: &Vector3<f64>, mass: f64) -> SVector<f64, NH>;
+    fn initial_free(r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF>;
+    fn set_mass_free(y: &mut SVector<f64, NF>, m: f64) {
+        y[IM_F] = m;
+    }
+}
+
+fn losses_of<const N: usize>(y: &SVector<f64, N>, i: usize) -> [f64; 3] {
+    [y[i], y[i + 1], y[i + 2]]
+}
+
+struct Cart;
+impl Form for Cart {
+    type Free<'a> = CartesianFree<'a>;
+    type Hold<'a> = CartesianHold<'a>;
+    fn free<'a>(models: &'a Models, phase: Phase<'a>) -> CartesianFree<'a> {
+        CartesianFree { models, phase }
+    }
+    fn hold<'a>(models: &'a Models, phase: Phase<'a>) -> CartesianHold<'a> {
+        CartesianHold { models, phase }
+    }
+    fn snap_free(t: f64, y: &SVector<f64, NF>) -> Snapshot {
+        let r = Vector3::new(y[0], y[1], y[2]);
+        let v = Vector3::new(y[3], y[4], y[5]);
+        Snapshot {
+            t,
+            r,
+            v_inertial: v,
+            v_relative: v - omega_cross(&r),
+            mass_kg: y[IM_F],
+            losses: losses_of(y, IL_F),
+        }
+    }
+    fn snap_hold(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot {
+        let r = Vector3::new(y[0], y[1], y[2]);
+        let vr = CartesianHold::direction(launch, &r) * y[3];
+        Snapshot {
+            t,
+            r,
+            v_inertial: vr + omega_cross(&r),
+            v_relative: vr,
+            mass_kg: y[IM_H],
+            losses: losses_of(y, IL_H),
+        }
+    }
+    fn radius_free(y: &SVector<f64, NF>) -> f64 {
+        (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt()
+    }
+    fn radius_hold(y: &SVector<f64, NH>) -> f64 {
+        (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt()
+    }
+    fn hold_to_free(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF> {
+        let s = Self::snap_hold(t, y, launch);
+        Self::initial_free(&s.r, &s.v_relative, s.mass_kg) + loss_vec(&s.losses)
+    }
+    fn initial_hold(r0: &Vector3<f64>, mass: f64) -> SVector<f64, NH> {
+        let mut y = SVector::<f64, NH>::zeros();
+        y[0] = r0.x;
+        y[1] = r0.y;
+        y[2] = r0.z;
+        y[IM_H] = mass;
+        y
+    }
+    fn initial_free(r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
+        let v = v_rel + omega_cross(r0);
+        let mut y = SVector::<f64, NF>::zeros();
+        y[0] = r0.x;
+        y[1] = r0.y;
+        y[2] = r0.z;
+        y[3] = v.x;
+        y[4] = v.y;
+        y[5] = v.z;
+        y[IM_F] = mass;
+        y
+    }
+}
+
+fn loss_vec(l: &[f64; 3]) -> SVector<f64, NF> {
+    let mut y = SVector::<f64, NF>::zeros();
+    y[IL_F] = l[0];
+    y[IL_F + 1] = l[1];
+    y[IL_F + 2] = l[2];
+    y
+}
+
+struct Sph;
+impl Sph {
+    /// Inertial position of (r, δ, Earth-fixed λ) at time t.
+    fn position(t: f64, r: f64, dl: f64, lon: f64) -> Vector3<f64> {
+        let lam = lon + OMEGA_EARTH_RAD_S * t;
+        Vector3::new(dl.cos() * lam.cos(), dl.cos() * lam.sin(), dl.sin()) * r
+    }
+    fn rel_velocity(r: &Vector3<f64>, v: f64, phi: f64, az: f64) -> Vector3<f64> {
+        let (up, east, north) = local_frame(r);
+        (up * phi.sin() + east * (phi.cos() * az.sin()) + north * (phi.cos() * az.cos())) * v
+    }
+}
+impl Form for Sph {
+    type Free<'a> = SphericalFree<'a>;
+    type Hold<'a> = SphericalHold<'a>;
+    fn free<'a>(models: &'a Models, phase: Phase<'a>) -> SphericalFree<'a> {
+        SphericalFree { models, phase }
+    }
+    fn hold<'a>(models: &'a Models, phase: Phase<'a>) -> SphericalHold<'a> {
+        SphericalHold { models, phase }
+    }
+    fn snap_free(t: f64, y: &SVector<f64, NF>) -> Snapshot {
+        let r = Self::position(t, y[0], y[1], y[2]);
+        let vr = Self::rel_velocity(&r, y[3], y[4], y[5]);
+        Snapshot {
+            t,
+            r,
+            v_inertial: vr + omega_cross(&r),
+            v_relative: vr,
+            mass_kg: y[IM_F],
+            losses: losses_of(y, IL_F),
+        }
+    }
+    fn snap_hold(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot {
+        let r = Self::position(t, y[0], y[1], y[2]);
+        let vr = Self::rel_velocity(&r, y[3], launch.0, launch.1);
+        Snapshot {
+            t,
+            r,
+            v_inertial: vr + omega_cross(&r),
+            v_relative: vr,
+            mass_kg: y[IM_H],
+            losses: losses_of(y, IL_H),
+        }
+    }
+    fn radius_free(y: &SVector<f64, NF>) -> f64 {
+        y[0]
+    }
+    fn radius_hold(y: &SVector<f64, NH>) -> f64 {
+        y[0]
+    }
+    fn hold_to_free(_t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF> {
+        let mut f = SVector::<f64, NF>::zeros();
+        f[0] = y[0];
+        f[1] = y[1];
+        f[2] = y[2];
+        f[3] = y[3];
+        f[4] = launch.0;
+        f[5] = launch.1;
+        f[IM_F] = y[IM_H];
+        f[IL_F] = y[IL_H];
+        f[IL_F + 1] = y[IL_H + 1];
+        f[IL_F + 2] = y[IL_H + 2];
+        f
+    }
+    fn initial_hold(r0: &Vector3<f64>, mass: f64) -> SVector<f64, NH> {
+        let mut y = SVector::<f64, NH>::zeros();
+        y[0] = r0.norm();
+        y[1] = (r0.z / y[0]).asin();
+        y[2] = r0.y.atan2(r0.x);
+        y[IM_H] = mass;
+        y
+    }
+    fn initial_free(r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
+        let mut y = SVector::<f64, NF>::zeros();
+        y[0] = r0.norm();
+        y[1] = (r0.z / y[0]).asin();
+        y[2] = r0.y.atan2(r0.x);
+        y[3] = v_rel.norm();
+        y[4] = fpa(r0, v_rel);
+        let (_, east, north) = local_frame(r0);
+        y[5] = v_rel.dot(&east).atan2(v_rel.dot(&north));
+        y[IM_F] = mass;
+        y
+    }
+}
+
+/// Index of each event function in an arc's event slice.
+const EV_IMPACT: usize = 0;
+const EV_APOGEE: usize = 1;
+const EV_MACH_LO: usize = 2;
+const EV_MACH_HI: usize = 3;
+const EV_RAIL: usize = 4;
+
+/// Running maxima of dynamic pressure and Mach, refined on the dense output.
+#[derive(Clone, Copy, Default)]
+struct Extrema {
+    q: (f64, f64),
+    mach: (f64, f64),
+}
+
+/// Golden-section maximisation of `f` on [a, b] (f unimodal near its maximum there).
+fn golden_max(f: &dyn Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+    const INV_PHI: f64 = 0.618_033_988_749_894_9;
+    let (mut a, mut b) = (a, b);
+    let mut c = b - INV_PHI * (b - a);
+    let mut d = a + INV_PHI * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..60 {
+        if (b - a).abs() < 1e-9 * (1.0 + a.abs()) {
+            break;
+        }
+        if fc > fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - INV_PHI * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + INV_PHI * (b - a);
+            fd = f(d);
+        }
+    }
+    let t = 0.5 * (a + b);
+    (f(t), t)
+}
+
+impl Simulation {
+    /// Builds the models of a validated mission.
+    pub fn new(mission: Mission) -> Simulation {
+        let models = Models {
+            atmosphere: mission.atmosphere_model(),
+            gravity: mission.gravity,
+            drag: mission.drag.clone(),
+        };
+        let timeline = mission.vehicle.timeline();
+        Simulation {
+            mission,
+            models,
+            timeline,
+        }
+    }
+
+    /// Flies the mission.
+    pub fn fly(&self, opts: &FlyOptions) -> Result<Flight> {
+        match opts.formulation {
+            Formulation::Cartesian => self.fly_with::<Cart>(opts),
+            Formulation::Spherical => self.fly_with::<Sph>(opts),
+        }
+    }
+
+    /// Launch site position at t = 0, inertial frame (= Earth-fixed at t = 0), m.
+    pub fn site_position(&self) -> Vector3<f64> {
+        let m = &self.mission;
+        let (la, lo) = (m.latitude_rad, m.longitude_rad);
+        Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin()) * (R_EARTH_M + m.altitude_m)
+    }
+
+    fn phase_name(&self, burning: Option<usize>, holding: bool) -> String {
+        let hold = if holding { " (held by the launcher)" } else { "" };
+        match burning {
+            Some(k) => format!("stage {} burn{hold}", k + 1),
+            None => format!("coast{hold}"),
+        }
+    }
+
+    fn numerical(&self, e: IntegrationError, alt_m: f64, phase: &str) -> Error {
+        Error::Numerical(format!(
+            "{}: integration failed: {e} s, altitude {:.3} km, during the {phase}: try a looser \
+             integrator.rtol or check the vehicle data",
+            self.mission.name,
+            alt_m / 1e3
+        ))
+    }
+
+    fn fly_with<F: Form>(&self, opts: &FlyOptions) -> Result<Flight> {
+        let m = &self.mission;
+        let veh = &m.vehicle;
+        let models = &self.models;
+        let set: Settings = m.integrator;
+        let launch = (m.elevation_rad, m.azimuth_rad);
+        let n_stages = veh.stages.len();
+        let r0 = self.site_position();
+        let m0 = veh.liftoff_mass_kg();
+
+        let (mut y, hold_end, rail) = match m.departure {
+            Departure::Hold { time_s } if time_s > 0.0 => {
+                (Y::Hold(F::initial_hold(&r0, m0)), Some(time_s), None)
+            }
+            Departure::Hold { .. } => {
+                // A zero hold starts free from rest: not possible with thrust along v_rel.
+                return Err(Error::input(
+                    m.source.as_deref().unwrap_or(std::path::Path::new("<mission>")),
+                    "launch.hold_time_s = 0 leaves the thrust direction undefined at rest: use \
+                     hold_time_s > 0, departure = \"rail\", or departure = \"speed\"",
+                ));
+            }
+            Departure::Rail { length_m } => (Y::Hold(F::initial_hold(&r0, m0)), None, Some(length_m)),
+            Departure::Speed { speed_m_s } => {
+                let u = CartesianHold::direction(launch, &r0);
+                (Y::Free(F::initial_free(&r0, &(u * speed_m_s), m0)), None, None)
+            }
+        };
+        let snap = |t: f64, y: &Y| match y {
+            Y::Hold(h) => F::snap_hold(t, h, launch),
+            Y::Free(f) => F::snap_free(t, f),
+        };
+
+        let mut t = 0.0;
+        let mut stats = Stats::default();
+        let mut h_guess: Option<f64> = None;
+        let mut events: Vec<FlightEvent> = Vec::with_capacity(4 * n_stages + 8);
+        let mut samples: Vec<Sample> = Vec::new();
+        let mut burning: Option<usize> = None;
+        let mut lowest: Option<usize> = Some(0);
+        let mut ignition_time = vec![0.0; n_stages];
+        let mut ignition_mass = vec![0.0; n_stages];
+        let mut ideal = 0.0;
+        let mut seq_i = 0;
+        let s0 = snap(0.0, &y);
+        let mut transonic = {
+            let a = models.atmosphere.at(s0.altitude_m());
+            models.drag.mach_jumps().is_some() && models.drag.in_band(s0.v_relative.norm() / a.speed_of_sound_m_s)
+        };
+        let mut max_alt = (s0.altitude_m(), 0.0);
+        let mut ext = Extrema::default();
+        let mut burnout: Option<Snapshot> = None;
+        let mut stop_time = match opts.until {
+            Until::Time(ts) => ts,
+            _ => f64::INFINITY,
+        };
+        let mut stop_at_apogee = false;
+        let mut next_sample = 0.0;
+        let earth_rotation_gain = OMEGA_EARTH_RAD_S * r0.norm() * m.latitude_rad.cos();
+        let initial_inertial_speed = s0.v_inertial.norm();
+
+        let push_event = |events: &mut Vec<FlightEvent>, samples: &mut Vec<Sample>, name: String, s: Snapshot, ph: &Phase<'_>| {
+            if opts.sample_dt_s.is_some() {
+                samples.push(self.sample(ph, &s, Some(name.clone())));
+            }
+            events.push(FlightEvent { name, state: s });
+        };
+        let phase_of = |burning: Option<usize>, lowest: Option<usize>, transonic: bool, ign: &[f64]| {
+            let (area_m2, length_m) = veh.aero_shape(lowest);
+            Phase {
+                burning: burning.map(|k| (&veh.stages[k].engine, ign[k])),
+                area_m2,
+                length_m,
+                transonic,
+                launch,
+            }
+        };
+
+        let end_reason;
+        loop {
+            // Sequence events due now.
+            while seq_i < self.timeline.len() && self.timeline[seq_i].0 <= t + 1e-12 * (1.0 + t) {
+                let (_, ev) = self.timeline[seq_i];
+                seq_i += 1;
+                let mut s = snap(t, &y);
+                let name = match ev {
+                    SequenceEvent::Ignition(k) => {
+                        burning = Some(k);
+                        ignition_time[k] = t;
+                        ignition_mass[k] = s.mass_kg;
+                        if k == 0 {
+                            "liftoff".to_string()
+                        } else {
+                            format!("stage {} ignition", k + 1)
+                        }
+                    }
+                    SequenceEvent::Burnout(k) => {
+                        burning = None;
+                        let ve = veh.stages[k].engine.exhaust_velocity_m_s();
+                        ideal += ve * (ignition_mass[k] / s.mass_kg).ln();
+                        if k + 1 == n_stages {
+                            burnout = Some(s);
+                        }
+                        format!("stage {} burnout", k + 1)
+                    }
+                    SequenceEvent::Separation(k) | SequenceEvent::PayloadSeparation
+                        if true =>
+                    {
+                        let k = match ev {
+                            SequenceEvent::Separation(k) => k,
+                            _ => n_stages - 1,
+                        };
+                        let dm = veh.jettisoned_kg(ev);
+                        match &mut y {
+                            Y::Hold(h) => h[IM_H] -= dm,
+                            Y::Free(f) => F::set_mass_free(f, f[IM_F] - dm),
+                        }
+                        s.mass_kg -= dm;
+                        if k + 1 < n_stages {
+                            lowest = Some(k + 1);
+                            format!("stage {} separation", k + 1)
+                        } else {
+                            lowest = None;
+                            "payload separation".to_string()
+                        }
+                    }
+                    _ => unreachable!(),
+                };
+                let ph = phase_of(burning, lowest, transonic, &ignition_time);
+                push_event(&mut events, &mut samples, name, s, &ph);
+                if matches!(ev, SequenceEvent::Burnout(k) if k + 1 == n_stages) {
+                    let el = s.elements();
+                    match opts.until {
+                        Until::Burnout => stop_time = t,
+                        Until::Auto => {
+                            if el.perigee_altitude_m() >= m.orbit_threshold_m {
+                                stop_at_apogee = true;
+                                stop_time = t + el.period_s.min(MAX_COAST_S);
+                            } else {
+                                stop_time = t + MAX_COAST_S;
+                            }
+                        }
+                        Until::Apogee => {
+                            stop_at_apogee = true;
+                            stop_time = t + MAX_COAST_S;
+                        }
+                        Until::Impact => stop_time = t + MAX_COAST_S,
+                        Until::Time(_) => {}
+                    }
+                }
+            }
+            if t >= stop_time {
+                end_reason = match opts.until {
+                    Until::Burnout => EndReason::Burnout,
+                    Until::Time(_) => EndReason::Time,
+                    _ => EndReason::CoastLimit,
+                };
+                break;
+            }
+
+            // The next arc.
+            let holding = matches!(y, Y::Hold(_));
+            let t_seq = self.timeline.get(seq_i).map_or(f64::INFINITY, |e| e.0);
+            let mut t_next = t_seq.min(stop_time);
+            if holding {
+                if let Some(he) = hold_end {
+                    t_next = t_next.min(he);
+                }
+            }
+            if !t_next.is_finite() {
+                // Nothing left in the sequence and no stop set: cannot happen (last burnout
+                // always sets a stop), but never integrate forever.
+                t_next = t + MAX_COAST_S;
+            }
+            let ph = phase_of(burning, lowest, transonic, &ignition_time);
+            let (lo, hi) = models.drag.mach_jumps().unwrap_or((f64::NAN, f64::NAN));
+            let has_jumps = models.drag.mach_jumps().is_some();
+            let mut last_alt = snap(t, &y).altitude_m();
+            let phase_label = || self.phase_name(burning, holding);
+
+            // Observer: samples and extrema.
+            macro_rules! observer {
+                ($snapfn:expr) => {
+                    |st: &Step<_>| {
+                        let s1 = $snapfn(st.t1, &st.y1);
+                        last_alt = s1.altitude_m();
+                        if let Some(dt) = opts.sample_dt_s {
+                            while next_sample <= st.t1 {
+                                if next_sample >= st.t0 {
+                                    let s = $snapfn(next_sample, &st.at(next_sample));
+                                    samples.push(self.sample(&ph, &s, None));
+                                }
+                                next_sample += dt;
+                            }
+                        }
+                        if opts.track_extrema {
+                            let qm = |t: f64| {
+                                let s = $snapfn(t, &st.at(t));
+                                let a = models.atmosphere.at(s.altitude_m());
+                                let v = s.v_relative.norm();
+                                (0.5 * a.density_kg_m3 * v * v, v / a.speed_of_sound_m_s)
+                            };
+                            let (q1, m1) = qm(st.t1);
+                            let (qmid, mmid) = qm(0.5 * (st.t0 + st.t1));
+                            if q1.max(qmid) > ext.q.0 {
+                                let (q, tq) = golden_max(&|t| qm(t).0, st.t0, st.t1);
+                                ext.q = if q >= q1.max(qmid) { (q, tq) } else if q1 > qmid { (q1, st.t1) } else { (qmid, 0.5 * (st.t0 + st.t1)) };
+                            }
+                            if m1.max(mmid) > ext.mach.0 {
+                                let (mm, tm) = golden_max(&|t| qm(t).1, st.t0, st.t1);
+                                ext.mach = if mm >= m1.max(mmid) { (mm, tm) } else if m1 > mmid { (m1, st.t1) } else { (mmid, 0.5 * (st.t0 + st.t1)) };
+                            }
+                        }
+                    }
+                };
+            }
+
+            let (stop, t_new) = match y {
+                Y::Hold(yh) => {
+                    let sys = F::hold(models, ph);
+                    let sn = |t: f64, y: &SVector<f64, NH>| F::snap_hold(t, y, launch);
+                    let g_imp = |_t: f64, y: &SVector<f64, NH>| F::radius_hold(y) - R_EARTH_M;
+                    let g_apo = |t: f64, y: &SVector<f64, NH>| {
+                        let s = sn(t, y);
+                        s.r.dot(&s.v_inertial)
+                    };
+                    let mach = |t: f64, y: &SVector<f64, NH>| {
+                        let s = sn(t, y);
+                        s.v_relative.norm() / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
+                    };
+                    let g_lo = |t: f64, y: &SVector<f64, NH>| mach(t, y) - lo;
+                    let g_hi = |t: f64, y: &SVector<f64, NH>| mach(t, y) - hi;
+                    let g_rail = |_t: f64, y: &SVector<f64, NH>| y[IS_H] - rail.unwrap_or(f64::INFINITY);
+                    let never = |_t: f64, _y: &SVector<f64, NH>| 1.0;
+                    let evs = [
+                        Event { g: &g_imp, direction: Direction::Falling },
+                        Event { g: &g_apo, direction: Direction::Falling },
+                        Event { g: if has_jumps { &g_lo } else { &never }, direction: Direction::Either },
+                        Event { g: if has_jumps { &g_hi } else { &never }, direction: Direction::Either },
+                        Event { g: if rail.is_some() { &g_rail } else { &never }, direction: Direction::Rising },
+                    ];
+                    let out = integrate(&sys, t, yh, t_next, h_guess, &set, &evs, &mut stats, observer!(sn))
+                        .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
+                    h_guess = Some(out.h_last);
+                    y = Y::Hold(out.y);
+                    (out.stop, out.t)
+                }
+                Y::Free(yf) => {
+                    let sys = F::free(models, ph);
+                    let sn = |t: f64, y: &SVector<f64, NF>| F::snap_free(t, y);
+                    let g_imp = |_t: f64, y: &SVector<f64, NF>| F::radius_free(y) - R_EARTH_M;
+                    let g_apo = |t: f64, y: &SVector<f64, NF>| {
+                        let s = sn(t, y);
+                        s.r.dot(&s.v_inertial)
+                    };
+                    let mach = |t: f64, y: &SVector<f64, NF>| {
+                        let s = sn(t, y);
+                        s.v_relative.norm() / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
+                    };
+                    let g_lo = |t: f64, y: &SVector<f64, NF>| mach(t, y) - lo;
+                    let g_hi = |t: f64, y: &SVector<f64, NF>| mach(t, y) - hi;
+                    let never = |_t: f64, _y: &SVector<f64, NF>| 1.0;
+                    let evs = [
+                        Event { g: &g_imp, direction: Direction::Falling },
+                        Event { g: &g_apo, direction: Direction::Falling },
+                        Event { g: if has_jumps { &g_lo } else { &never }, direction: Direction::Either },
+                        Event { g: if has_jumps { &g_hi } else { &never }, direction: Direction::Either },
+                    ];
+                    let out = integrate(&sys, t, yf, t_next, h_guess, &set, &evs, &mut stats, observer!(sn))
+                        .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
+                    h_guess = Some(out.h_last);
+                    y = Y::Free(out.y);
+                    (out.stop, out.t)
+                }
+            };
+            t = t_new;
+            let s = snap(t, &y);
+            if let Stop::Event(i) = stop {
+                let ph_now = phase_of(burning, lowest, transonic, &ignition_time);
+                match i {
+                    EV_IMPACT => {
+                        push_event(&mut events, &mut samples, "impact".into(), s, &ph_now);
+                        end_reason = EndReason::Impact;
+                        break;
+                    }
+                    EV_APOGEE => {
+                        if s.altitude_m() > max_alt.0 {
+                            max_alt = (s.altitude_m(), t);
+                        }
+                        push_event(&mut events, &mut samples, "apogee".into(), s, &ph_now);
+                        if stop_at_apogee && burnout.is_some() {
+                            end_reason = EndReason::Apogee;
+                            break;
+                        }
+                    }
+                    EV_MACH_LO | EV_MACH_HI => {
+                        transonic = !transonic;
+                        let edge = if i == EV_MACH_LO { lo } else { hi };
+                        let ph2 = phase_of(burning, lowest, transonic, &ignition_time);
+                        push_event(&mut events, &mut samples, format!("Mach {edge}"), s, &ph2);
+                    }
+                    EV_RAIL => {
+                        if let Y::Hold(yh) = y {
+                            y = Y::Free(F::hold_to_free(t, &yh, launch));
+                        }
+                        push_event(&mut events, &mut samples, "rail exit".into(), s, &ph_now);
+                    }
+                    _ => unreachable!(),
+                }
+            } else if let (Y::Hold(yh), Some(he)) = (y, hold_end) {
+                if t >= he {
+                    y = Y::Free(F::hold_to_free(t, &yh, launch));
+                    let ph_now = phase_of(burning, lowest, transonic, &ignition_time);
+                    push_event(&mut events, &mut samples, "end of hold".into(), s, &ph_now);
+                }
+            }
+            if s.altitude_m() > max_alt.0 {
+                max_alt = (s.altitude_m(), t);
+            }
+        }
+
+        let end = snap(t, &y);
+        let Some(bo) = burnout else {
+            return Err(Error::Flight(format!(
+                "{}: the flight ended ({:?}) at t = {:.3} s, altitude {:.3} km, before the last stage's burnout",
+                m.name,
+                end_reason,
+                t,
+                end.altitude_m() / 1e3
+            )));
+        };
+        let budget = Budget {
+            ideal_m_s: ideal,
+            gravity_loss_m_s: bo.losses[0],
+            drag_loss_m_s: bo.losses[1],
+            steering_loss_m_s: bo.losses[2],
+            earth_rotation_gain_m_s: earth_rotation_gain,
+            initial_inertial_speed_m_s: initial_inertial_speed,
+            final_inertial_speed_m_s: bo.v_inertial.norm(),
+        };
+        Ok(Flight {
+            events,
+            elements: bo.elements(),
+            burnout: bo,
+            max_altitude: max_alt,
+            max_dynamic_pressure: ext.q,
+            max_mach: ext.mach,
+            budget,
+            stats,
+            samples,
+            end,
+            end_reason,
+        })
+    }
+
+    /// A trajectory row for state `s` in phase `ph`.
+    fn sample(&self, ph: &Phase<'_>, s: &Snapshot, event: Option<String>) -> Sample {
+        let vr = s.v_relative.norm();
+        let l = self.models.loads(ph, s.t, s.altitude_m(), vr);
+        Sample {
+            state: *s,
+            thrust_n: l.thrust_n,
+            drag_n: l.drag_n,
+            mach: l.flow.mach,
+            knudsen: l.flow.knudsen,
+            dynamic_pressure_pa: l.flow.dynamic_pressure_pa,
+            event,
+        }
+    }
+}

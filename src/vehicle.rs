@@ -1,0 +1,133 @@
+//! The vehicle: stages, payload, and the flight sequence they imply (no physics here).
+//!
+//! Timeline (thesis table 5.2): stage 1 ignites at t = 0; stage k burns out `burn_time_s` after
+//! its ignition; its structure separates `separation_delay_s` after burnout; stage k+1 ignites
+//! `ignition_delay_s` after that separation. The last stage's structure leaves with the payload
+//! separation, `payload.separation_delay_s` after the last burnout.
+
+use crate::models::propulsion::Engine;
+
+/// One stage, validated, SI units.
+#[derive(Debug, Clone)]
+pub struct Stage {
+    /// Name for reports.
+    pub name: String,
+    /// Propellant mass, kg.
+    pub propellant_mass_kg: f64,
+    /// Structural (inert) mass, dropped at separation, kg.
+    pub structural_mass_kg: f64,
+    /// Engine.
+    pub engine: Engine,
+    /// Delay from the previous separation to ignition, s (0 for stage 1).
+    pub ignition_delay_s: f64,
+    /// Delay from burnout to separation, s (unused for the last stage).
+    pub separation_delay_s: f64,
+    /// Drag reference area while this stage is the lowest, m².
+    pub reference_area_m2: f64,
+    /// Characteristic length for the Knudsen number, m.
+    pub diameter_m: f64,
+}
+
+/// The payload, SI units.
+#[derive(Debug, Clone)]
+pub struct Payload {
+    /// Mass, kg.
+    pub mass_kg: f64,
+    /// Delay from last burnout to separation (thesis t_sc), s.
+    pub separation_delay_s: f64,
+    /// Drag diameter after separation, m.
+    pub diameter_m: f64,
+    /// Drag reference area after separation, m².
+    pub reference_area_m2: f64,
+}
+
+/// Stages (lowest first) and payload.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    /// Stages, first to burn first.
+    pub stages: Vec<Stage>,
+    /// Payload.
+    pub payload: Payload,
+}
+
+/// A discrete event of the sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SequenceEvent {
+    /// Ignition of stage k (0-based); stage 0's is liftoff.
+    Ignition(usize),
+    /// Burnout of stage k.
+    Burnout(usize),
+    /// Separation of stage k's structure (not the last stage).
+    Separation(usize),
+    /// Payload separation (the last stage's structure leaves).
+    PayloadSeparation,
+}
+
+impl Vehicle {
+    /// Lift-off mass, kg.
+    pub fn liftoff_mass_kg(&self) -> f64 {
+        self.payload.mass_kg
+            + self
+                .stages
+                .iter()
+                .map(|s| s.propellant_mass_kg + s.structural_mass_kg)
+                .sum::<f64>()
+    }
+
+    /// Ignition times of every stage, s.
+    pub fn ignition_times_s(&self) -> Vec<f64> {
+        let mut t = 0.0;
+        let mut out = Vec::with_capacity(self.stages.len());
+        for (k, s) in self.stages.iter().enumerate() {
+            if k > 0 {
+                t += s.ignition_delay_s;
+            }
+            out.push(t);
+            t += s.engine.burn_time_s + s.separation_delay_s;
+        }
+        out
+    }
+
+    /// The dated events of the sequence, in time order (simultaneous events keep their
+    /// logical order: burnout, separation, ignition).
+    pub fn timeline(&self) -> Vec<(f64, SequenceEvent)> {
+        let n = self.stages.len();
+        let ign = self.ignition_times_s();
+        let mut events = Vec::with_capacity(3 * n + 1);
+        for (k, s) in self.stages.iter().enumerate() {
+            let bo = ign[k] + s.engine.burn_time_s;
+            events.push((ign[k], SequenceEvent::Ignition(k)));
+            events.push((bo, SequenceEvent::Burnout(k)));
+            if k + 1 < n {
+                events.push((bo + s.separation_delay_s, SequenceEvent::Separation(k)));
+            } else {
+                events.push((
+                    bo + self.payload.separation_delay_s,
+                    SequenceEvent::PayloadSeparation,
+                ));
+            }
+        }
+        events
+    }
+
+    /// Mass dropped at a sequence event, kg.
+    pub fn jettisoned_kg(&self, e: SequenceEvent) -> f64 {
+        match e {
+            SequenceEvent::Separation(k) => self.stages[k].structural_mass_kg,
+            SequenceEvent::PayloadSeparation => self
+                .stages
+                .last()
+                .map(|s| s.structural_mass_kg)
+                .unwrap_or(0.0),
+            _ => 0.0,
+        }
+    }
+
+    /// Drag area and Kn length of the configuration whose lowest stage is `lowest`.
+    pub fn aero_shape(&self, lowest: Option<usize>) -> (f64, f64) {
+        match lowest {
+            Some(k) => (self.stages[k].reference_area_m2, self.stages[k].diameter_m),
+            None => (self.payload.reference_area_m2, self.payload.diameter_m),
+        }
+    }
+}
