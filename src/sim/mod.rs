@@ -619,9 +619,7 @@ impl Simulation {
                         }
                         format!("stage {} burnout", k + 1)
                     }
-                    SequenceEvent::Separation(k) | SequenceEvent::PayloadSeparation
-                        if true =>
-                    {
+                    SequenceEvent::Separation(_) | SequenceEvent::PayloadSeparation => {
                         let k = match ev {
                             SequenceEvent::Separation(k) => k,
                             _ => n_stages - 1,
@@ -640,7 +638,6 @@ impl Simulation {
                             "payload separation".to_string()
                         }
                     }
-                    _ => unreachable!(),
                 };
                 let ph = phase_of(burning, lowest, transonic, &ignition_time);
                 push_event(&mut events, &mut samples, name, s, &ph);
