@@ -305,7 +305,10 @@ where
             h = remaining;
         }
         if h < set.h_min && !last {
-            return Err(IntegrationError::StepSizeUnderflow { t, h_min: set.h_min });
+            return Err(IntegrationError::StepSizeUnderflow {
+                t,
+                h_min: set.h_min,
+            });
         }
         let k2 = sys.derivs(t + C2 * h, &(y + k1 * (A21 * h)));
         let k3 = sys.derivs(t + C3 * h, &(y + (k1 * A31 + k2 * A32) * h));
@@ -558,9 +561,16 @@ mod tests {
         .unwrap();
         let exact = (-7.0f64).exp();
         // Global error of a 5th-order method at rtol 1e-10 stays within ~100 × rtol.
-        assert!(((out.y[0] - exact) / exact).abs() < 1e-8, "end {}", out.y[0]);
+        assert!(
+            ((out.y[0] - exact) / exact).abs() < 1e-8,
+            "end {}",
+            out.y[0]
+        );
         // The 4th-order interpolant is one order less accurate than the steps: allow 1e-7.
-        assert!(worst_dense < 1e-7, "dense output rel. error {worst_dense:e}");
+        assert!(
+            worst_dense < 1e-7,
+            "dense output rel. error {worst_dense:e}"
+        );
         assert_eq!(out.stop, Stop::End);
         assert_eq!(
             stats.rhs_evaluations,
@@ -613,11 +623,25 @@ mod tests {
         let mut stats = Stats::default();
         let set = settings(1e-10, 1e-12);
         let y0 = SVector::<f64, 2>::new(1.0, 0.0);
-        let out = integrate(&Oscillator, 0.0, y0, 10.0, None, &set, &ev, &mut stats, |_| {})
-            .unwrap();
+        let out = integrate(
+            &Oscillator,
+            0.0,
+            y0,
+            10.0,
+            None,
+            &set,
+            &ev,
+            &mut stats,
+            |_| {},
+        )
+        .unwrap();
         assert_eq!(out.stop, Stop::Event(0));
         // Event time error is set by the interpolant (≈ 1e-9 at this rtol), not by step size.
-        assert!((out.t - std::f64::consts::FRAC_PI_2).abs() < 1e-8, "t = {}", out.t);
+        assert!(
+            (out.t - std::f64::consts::FRAC_PI_2).abs() < 1e-8,
+            "t = {}",
+            out.t
+        );
         // Post-crossing side: g is already negative (or zero) at the returned time.
         assert!(out.y[0] <= 0.0);
         // A restart does not see the same crossing again; the rising one comes next.
@@ -645,7 +669,11 @@ mod tests {
         )
         .unwrap();
         assert_eq!(out2.stop, Stop::Event(1));
-        assert!((out2.t - 1.5 * std::f64::consts::PI).abs() < 1e-8, "t = {}", out2.t);
+        assert!(
+            (out2.t - 1.5 * std::f64::consts::PI).abs() < 1e-8,
+            "t = {}",
+            out2.t
+        );
     }
 
     #[test]

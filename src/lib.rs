@@ -12,13 +12,18 @@
 #![deny(clippy::float_cmp)]
 #![warn(missing_docs)]
 
+pub mod cli;
 pub mod consts;
+pub mod error;
 pub mod integrate;
 pub mod mission;
-pub mod error;
 pub mod models;
 pub mod orbit;
 pub mod sim;
 pub mod vehicle;
 
+pub mod report;
+
 pub use error::{Error, Result};
+pub use mission::Mission;
+pub use sim::{Flight, FlyOptions, Formulation, Simulation, Until};

@@ -1,1 +1,4 @@
-fn main() {}
+//! The `vsb` binary: see [`vsb::cli`].
+fn main() -> std::process::ExitCode {
+    vsb::cli::main()
+}

@@ -378,9 +378,21 @@ impl Mission {
             },
         };
         for (key, given, kind) in [
-            ("hold_time_s", f.launch.hold_time_s.is_some(), DepartureKind::Hold),
-            ("rail_length_m", f.launch.rail_length_m.is_some(), DepartureKind::Rail),
-            ("initial_speed_m_s", f.launch.initial_speed_m_s.is_some(), DepartureKind::Speed),
+            (
+                "hold_time_s",
+                f.launch.hold_time_s.is_some(),
+                DepartureKind::Hold,
+            ),
+            (
+                "rail_length_m",
+                f.launch.rail_length_m.is_some(),
+                DepartureKind::Rail,
+            ),
+            (
+                "initial_speed_m_s",
+                f.launch.initial_speed_m_s.is_some(),
+                DepartureKind::Speed,
+            ),
         ] {
             if given && f.launch.departure != kind {
                 v.errors.push(format!(
@@ -401,7 +413,10 @@ impl Mission {
             e.j3.unwrap_or(crate::consts::J3),
             e.j4.unwrap_or(crate::consts::J4),
         ];
-        for (k, x) in ["environment.j2", "environment.j3", "environment.j4"].iter().zip(j) {
+        for (k, x) in ["environment.j2", "environment.j3", "environment.j4"]
+            .iter()
+            .zip(j)
+        {
             v.range(k, x, -0.01, 0.01);
         }
         let gravity = Gravity::new(e.gravity, j);
@@ -431,15 +446,28 @@ impl Mission {
                 coeffs.mach_transonic_low, coeffs.mach_transonic_high
             ));
         }
-        v.positive("aerodynamics.knudsen_continuum_max", coeffs.knudsen_continuum_max);
+        v.positive(
+            "aerodynamics.knudsen_continuum_max",
+            coeffs.knudsen_continuum_max,
+        );
         if coeffs.knudsen_free_molecular_min <= coeffs.knudsen_continuum_max {
             v.errors.push(format!(
                 "aerodynamics.knudsen_free_molecular_min must be > knudsen_continuum_max ({}) (got {})",
                 coeffs.knudsen_continuum_max, coeffs.knudsen_free_molecular_min
             ));
         }
-        v.range("aerodynamics.cd_free_molecular_base", coeffs.cd_free_molecular_base, 0.0, 10.0);
-        v.half_open("aerodynamics.bridge_angle_deg", coeffs.bridge_angle_deg, 0.0, 90.0);
+        v.range(
+            "aerodynamics.cd_free_molecular_base",
+            coeffs.cd_free_molecular_base,
+            0.0,
+            10.0,
+        );
+        v.half_open(
+            "aerodynamics.bridge_angle_deg",
+            coeffs.bridge_angle_deg,
+            0.0,
+            90.0,
+        );
         v.finite("aerodynamics.bridge_offset", coeffs.bridge_offset);
         let continuum = match &a.cd_table {
             None => Continuum::Band,
@@ -458,7 +486,8 @@ impl Mission {
                         );
                     }
                     if !t.cd.iter().all(|c| c.is_finite() && *c > 0.0) {
-                        v.errors.push("aerodynamics.cd_table.cd values must be > 0".into());
+                        v.errors
+                            .push("aerodynamics.cd_table.cd values must be > 0".into());
                     }
                 }
                 Continuum::Table(CdTable {
@@ -516,7 +545,7 @@ impl Mission {
                 (None, None, Some(m0), Some(sigma)) => {
                     v.open(&key("structural_ratio"), sigma, 0.0, 1.0);
                     let gross = m0 - above;
-                    if !(gross > 0.0) {
+                    if gross.is_nan() || gross <= 0.0 {
                         v.errors.push(format!(
                             "{p}: initial_mass_kg must exceed the mass above it ({above:.3} kg) (got {m0})"
                         ));
@@ -642,7 +671,8 @@ struct Check {
 impl Check {
     fn finite(&mut self, key: &str, x: f64) {
         if !x.is_finite() {
-            self.errors.push(format!("{key} must be a finite number (got {x})"));
+            self.errors
+                .push(format!("{key} must be a finite number (got {x})"));
         }
     }
     fn positive(&mut self, key: &str, x: f64) {

@@ -137,7 +137,10 @@ impl Drag {
     /// The Mach numbers where the continuum Cd jumps, if it does.
     pub fn mach_jumps(&self) -> Option<(f64, f64)> {
         match self.continuum {
-            Continuum::Band => Some((self.coeffs.mach_transonic_low, self.coeffs.mach_transonic_high)),
+            Continuum::Band => Some((
+                self.coeffs.mach_transonic_low,
+                self.coeffs.mach_transonic_high,
+            )),
             Continuum::Table(_) => None,
         }
     }
@@ -201,7 +204,11 @@ mod tests {
         // Oracle: thesis §4.6 — Cd = 0.6 outside 0.85 ≤ M ≤ 1.15, 0.9 inside.
         let d = Drag::new(ThesisDrag::default(), Continuum::Band);
         let sea = atm(1.225, 288.15, 287.0);
-        for (v, band, want) in [(100.0, false, 0.6), (340.0, true, 0.9), (1000.0, false, 0.6)] {
+        for (v, band, want) in [
+            (100.0, false, 0.6),
+            (340.0, true, 0.9),
+            (1000.0, false, 0.6),
+        ] {
             let f = flow(&sea, v, 0.557);
             assert_eq!(d.in_band(f.mach), band);
             assert!((d.cd(&f, band) - want).abs() < 1e-15);
@@ -219,14 +226,22 @@ mod tests {
         let d = Drag::new(ThesisDrag::default(), Continuum::Band);
         let a = atm(1e-9, 1000.0, 400.0);
         let f = flow(&a, 7000.0, 0.557);
-        assert!((f.knudsen - 104.69).abs() / 104.69 < 1e-3, "Kn {}", f.knudsen);
+        assert!(
+            (f.knudsen - 104.69).abs() / 104.69 < 1e-3,
+            "Kn {}",
+            f.knudsen
+        );
         assert!((d.cd(&f, false) - 1.86324).abs() < 1e-5);
         // Bridge at Kn = 1 (ρ scaled so λ = 0.557 m): w = log10(1/0.5)/3 + 0.5113 = 0.61164;
         // Cd = 0.6 + (1.86324 − 0.6) × 0.61164 = 1.37265.
         let a1 = atm(1e-9 * f.knudsen, 1000.0, 400.0);
         let f1 = flow(&a1, 7000.0, 0.557);
         assert!((f1.knudsen - 1.0).abs() < 1e-9);
-        assert!((d.cd(&f1, false) - 1.37265).abs() < 2e-5, "{}", d.cd(&f1, false));
+        assert!(
+            (d.cd(&f1, false) - 1.37265).abs() < 2e-5,
+            "{}",
+            d.cd(&f1, false)
+        );
     }
 
     #[test]

@@ -82,7 +82,9 @@ impl Engine {
         match &self.law {
             ThrustLaw::Constant { thrust_n } => *thrust_n,
             ThrustLaw::Table { time_s, thrust_n } => {
-                let i = time_s.partition_point(|&x| x <= tau_s).clamp(1, time_s.len() - 1);
+                let i = time_s
+                    .partition_point(|&x| x <= tau_s)
+                    .clamp(1, time_s.len() - 1);
                 let f = (tau_s - time_s[i - 1]) / (time_s[i] - time_s[i - 1]);
                 thrust_n[i - 1] + f * (thrust_n[i] - thrust_n[i - 1])
             }
@@ -110,7 +112,11 @@ mod tests {
         // Oracle: thesis table 4.1 / 5.2, VSB-30 first stage: T = 261 × 9.80665 × 677 / 12.66
         // = 2559.536 × 677 / 12.66 = 136 872.5 N (hand calculation), and ṁ = 677/12.66 = 53.476 kg/s.
         let e = Engine::constant(261.0, 677.0, 12.66);
-        assert!((e.thrust_n(5.0) - 136_872.5).abs() < 0.1, "{}", e.thrust_n(5.0));
+        assert!(
+            (e.thrust_n(5.0) - 136_872.5).abs() < 0.1,
+            "{}",
+            e.thrust_n(5.0)
+        );
         assert!((e.mass_flow_kg_s(5.0) - 53.476).abs() < 1e-3);
         assert!(e.thrust_n(12.7).abs() < 1e-12 && e.thrust_n(-0.1).abs() < 1e-12);
     }
@@ -119,7 +125,12 @@ mod tests {
     fn analytic_table_total_impulse_and_propellant() {
         // Oracle: the table is scaled so ∫T dt = Isp g0 m_p exactly; trapezoid rule is exact
         // for a piecewise-linear curve, and ∫ṁ dt = m_p.
-        let e = Engine::from_table(262.0, 898.0, vec![0.0, 2.0, 15.0, 20.0], &[1.0, 3.0, 2.0, 0.0]);
+        let e = Engine::from_table(
+            262.0,
+            898.0,
+            vec![0.0, 2.0, 15.0, 20.0],
+            &[1.0, 3.0, 2.0, 0.0],
+        );
         let n = 200_000;
         let dt = e.burn_time_s / n as f64;
         let (mut it, mut mp) = (0.0, 0.0);

@@ -253,13 +253,7 @@ impl System<NH> for CartesianHold<'_> {
 
 /// Inertial velocity (up, east, north components) and thrust direction of a spherical state.
 #[inline]
-fn spherical_dirs(
-    r: f64,
-    cdl: f64,
-    v: f64,
-    phi: f64,
-    az: f64,
-) -> (Vector3<f64>, Vector3<f64>) {
+fn spherical_dirs(r: f64, cdl: f64, v: f64, phi: f64, az: f64) -> (Vector3<f64>, Vector3<f64>) {
     let (sp, cp) = phi.sin_cos();
     let (sa, ca) = az.sin_cos();
     let u = Vector3::new(sp, cp * sa, cp * ca);
@@ -290,7 +284,8 @@ impl System<NF> for SphericalFree<'_> {
         d[0] = v * sp;
         d[1] = v * cp * ca / r;
         d[2] = v * cp * sa / (r * cdl);
-        d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp + g_d * cp * ca
+        d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp
+            + g_d * cp * ca
             + w * w * r * cdl * (sp * cdl - cp * ca * sd);
         d[4] = ((v * v / r) * cp - g_c * cp - g_d * sp * ca
             + 2.0 * w * v * sa * cdl
@@ -335,7 +330,8 @@ impl System<NH> for SphericalHold<'_> {
         d[0] = v * sp;
         d[1] = v * cp * ca / r;
         d[2] = v * cp * sa / (r * cdl);
-        d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp + g_d * cp * ca
+        d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp
+            + g_d * cp * ca
             + w * w * r * cdl * (sp * cdl - cp * ca * sd);
         d[IM_H] = -l.mass_flow_kg_s;
         let (u, vi) = spherical_dirs(r, cdl, v, phi, az);

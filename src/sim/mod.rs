@@ -6,7 +6,9 @@ pub mod dynamics;
 
 use crate::consts::{MU_EARTH_M3_S2, OMEGA_EARTH_RAD_S, R_EARTH_M};
 use crate::error::{Error, Result};
-use crate::integrate::{integrate, Direction, Event, IntegrationError, Settings, Stats, Step, Stop, System};
+use crate::integrate::{
+    integrate, Direction, Event, IntegrationError, Settings, Stats, Step, Stop, System,
+};
 use crate::mission::{Departure, Mission};
 use crate::orbit::Elements;
 use crate::vehicle::SequenceEvent;
@@ -494,11 +496,16 @@ impl Simulation {
     pub fn site_position(&self) -> Vector3<f64> {
         let m = &self.mission;
         let (la, lo) = (m.latitude_rad, m.longitude_rad);
-        Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin()) * (R_EARTH_M + m.altitude_m)
+        Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin())
+            * (R_EARTH_M + m.altitude_m)
     }
 
     fn phase_name(&self, burning: Option<usize>, holding: bool) -> String {
-        let hold = if holding { " (held by the launcher)" } else { "" };
+        let hold = if holding {
+            " (held by the launcher)"
+        } else {
+            ""
+        };
         match burning {
             Some(k) => format!("stage {} burn{hold}", k + 1),
             None => format!("coast{hold}"),
@@ -524,24 +531,31 @@ impl Simulation {
         let r0 = self.site_position();
         let m0 = veh.liftoff_mass_kg();
 
-        let (mut y, hold_end, rail) = match m.departure {
-            Departure::Hold { time_s } if time_s > 0.0 => {
-                (Y::Hold(F::initial_hold(&r0, m0)), Some(time_s), None)
-            }
-            Departure::Hold { .. } => {
-                // A zero hold starts free from rest: not possible with thrust along v_rel.
-                return Err(Error::input(
+        let (mut y, hold_end, rail) =
+            match m.departure {
+                Departure::Hold { time_s } if time_s > 0.0 => {
+                    (Y::Hold(F::initial_hold(&r0, m0)), Some(time_s), None)
+                }
+                Departure::Hold { .. } => {
+                    // A zero hold starts free from rest: not possible with thrust along v_rel.
+                    return Err(Error::input(
                     m.source.as_deref().unwrap_or(std::path::Path::new("<mission>")),
                     "launch.hold_time_s = 0 leaves the thrust direction undefined at rest: use \
                      hold_time_s > 0, departure = \"rail\", or departure = \"speed\"",
                 ));
-            }
-            Departure::Rail { length_m } => (Y::Hold(F::initial_hold(&r0, m0)), None, Some(length_m)),
-            Departure::Speed { speed_m_s } => {
-                let u = CartesianHold::direction(launch, &r0);
-                (Y::Free(F::initial_free(&r0, &(u * speed_m_s), m0)), None, None)
-            }
-        };
+                }
+                Departure::Rail { length_m } => {
+                    (Y::Hold(F::initial_hold(&r0, m0)), None, Some(length_m))
+                }
+                Departure::Speed { speed_m_s } => {
+                    let u = CartesianHold::direction(launch, &r0);
+                    (
+                        Y::Free(F::initial_free(&r0, &(u * speed_m_s), m0)),
+                        None,
+                        None,
+                    )
+                }
+            };
         let snap = |t: f64, y: &Y| match y {
             Y::Hold(h) => F::snap_hold(t, h, launch),
             Y::Free(f) => F::snap_free(t, f),
@@ -561,7 +575,10 @@ impl Simulation {
         let s0 = snap(0.0, &y);
         let mut transonic = {
             let a = models.atmosphere.at(s0.altitude_m());
-            models.drag.mach_jumps().is_some() && models.drag.in_band(s0.v_relative.norm() / a.speed_of_sound_m_s)
+            models.drag.mach_jumps().is_some()
+                && models
+                    .drag
+                    .in_band(s0.v_relative.norm() / a.speed_of_sound_m_s)
         };
         let mut max_alt = (s0.altitude_m(), 0.0);
         let mut ext = Extrema::default();
@@ -575,22 +592,27 @@ impl Simulation {
         let earth_rotation_gain = OMEGA_EARTH_RAD_S * r0.norm() * m.latitude_rad.cos();
         let initial_inertial_speed = s0.v_inertial.norm();
 
-        let push_event = |events: &mut Vec<FlightEvent>, samples: &mut Vec<Sample>, name: String, s: Snapshot, ph: &Phase<'_>| {
+        let push_event = |events: &mut Vec<FlightEvent>,
+                          samples: &mut Vec<Sample>,
+                          name: String,
+                          s: Snapshot,
+                          ph: &Phase<'_>| {
             if opts.sample_dt_s.is_some() {
                 samples.push(self.sample(ph, &s, Some(name.clone())));
             }
             events.push(FlightEvent { name, state: s });
         };
-        let phase_of = |burning: Option<usize>, lowest: Option<usize>, transonic: bool, ign: &[f64]| {
-            let (area_m2, length_m) = veh.aero_shape(lowest);
-            Phase {
-                burning: burning.map(|k| (&veh.stages[k].engine, ign[k])),
-                area_m2,
-                length_m,
-                transonic,
-                launch,
-            }
-        };
+        let phase_of =
+            |burning: Option<usize>, lowest: Option<usize>, transonic: bool, ign: &[f64]| {
+                let (area_m2, length_m) = veh.aero_shape(lowest);
+                Phase {
+                    burning: burning.map(|k| (&veh.stages[k].engine, ign[k])),
+                    area_m2,
+                    length_m,
+                    transonic,
+                    launch,
+                }
+            };
 
         let end_reason;
         loop {
@@ -690,6 +712,8 @@ impl Simulation {
             let has_jumps = models.drag.mach_jumps().is_some();
             let mut last_alt = snap(t, &y).altitude_m();
             let phase_label = || self.phase_name(burning, holding);
+            // Loads are reported for the powered ascent: liftoff to last burnout.
+            let track = opts.track_extrema && burnout.is_none();
 
             // Observer: samples and extrema.
             macro_rules! observer {
@@ -706,7 +730,7 @@ impl Simulation {
                                 next_sample += dt;
                             }
                         }
-                        if opts.track_extrema {
+                        if track {
                             let qm = |t: f64| {
                                 let s = $snapfn(t, &st.at(t));
                                 let a = models.atmosphere.at(s.altitude_m());
@@ -717,11 +741,23 @@ impl Simulation {
                             let (qmid, mmid) = qm(0.5 * (st.t0 + st.t1));
                             if q1.max(qmid) > ext.q.0 {
                                 let (q, tq) = golden_max(&|t| qm(t).0, st.t0, st.t1);
-                                ext.q = if q >= q1.max(qmid) { (q, tq) } else if q1 > qmid { (q1, st.t1) } else { (qmid, 0.5 * (st.t0 + st.t1)) };
+                                ext.q = if q >= q1.max(qmid) {
+                                    (q, tq)
+                                } else if q1 > qmid {
+                                    (q1, st.t1)
+                                } else {
+                                    (qmid, 0.5 * (st.t0 + st.t1))
+                                };
                             }
                             if m1.max(mmid) > ext.mach.0 {
                                 let (mm, tm) = golden_max(&|t| qm(t).1, st.t0, st.t1);
-                                ext.mach = if mm >= m1.max(mmid) { (mm, tm) } else if m1 > mmid { (m1, st.t1) } else { (mmid, 0.5 * (st.t0 + st.t1)) };
+                                ext.mach = if mm >= m1.max(mmid) {
+                                    (mm, tm)
+                                } else if m1 > mmid {
+                                    (m1, st.t1)
+                                } else {
+                                    (mmid, 0.5 * (st.t0 + st.t1))
+                                };
                             }
                         }
                     }
@@ -739,21 +775,48 @@ impl Simulation {
                     };
                     let mach = |t: f64, y: &SVector<f64, NH>| {
                         let s = sn(t, y);
-                        s.v_relative.norm() / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
+                        s.v_relative.norm()
+                            / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
                     };
                     let g_lo = |t: f64, y: &SVector<f64, NH>| mach(t, y) - lo;
                     let g_hi = |t: f64, y: &SVector<f64, NH>| mach(t, y) - hi;
-                    let g_rail = |_t: f64, y: &SVector<f64, NH>| y[IS_H] - rail.unwrap_or(f64::INFINITY);
+                    let g_rail =
+                        |_t: f64, y: &SVector<f64, NH>| y[IS_H] - rail.unwrap_or(f64::INFINITY);
                     let never = |_t: f64, _y: &SVector<f64, NH>| 1.0;
                     let evs = [
-                        Event { g: &g_imp, direction: Direction::Falling },
-                        Event { g: &g_apo, direction: Direction::Falling },
-                        Event { g: if has_jumps { &g_lo } else { &never }, direction: Direction::Either },
-                        Event { g: if has_jumps { &g_hi } else { &never }, direction: Direction::Either },
-                        Event { g: if rail.is_some() { &g_rail } else { &never }, direction: Direction::Rising },
+                        Event {
+                            g: &g_imp,
+                            direction: Direction::Falling,
+                        },
+                        Event {
+                            g: &g_apo,
+                            direction: Direction::Falling,
+                        },
+                        Event {
+                            g: if has_jumps { &g_lo } else { &never },
+                            direction: Direction::Either,
+                        },
+                        Event {
+                            g: if has_jumps { &g_hi } else { &never },
+                            direction: Direction::Either,
+                        },
+                        Event {
+                            g: if rail.is_some() { &g_rail } else { &never },
+                            direction: Direction::Rising,
+                        },
                     ];
-                    let out = integrate(&sys, t, yh, t_next, h_guess, &set, &evs, &mut stats, observer!(sn))
-                        .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
+                    let out = integrate(
+                        &sys,
+                        t,
+                        yh,
+                        t_next,
+                        h_guess,
+                        &set,
+                        &evs,
+                        &mut stats,
+                        observer!(sn),
+                    )
+                    .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
                     h_guess = Some(out.h_last);
                     y = Y::Hold(out.y);
                     (out.stop, out.t)
@@ -768,19 +831,42 @@ impl Simulation {
                     };
                     let mach = |t: f64, y: &SVector<f64, NF>| {
                         let s = sn(t, y);
-                        s.v_relative.norm() / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
+                        s.v_relative.norm()
+                            / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
                     };
                     let g_lo = |t: f64, y: &SVector<f64, NF>| mach(t, y) - lo;
                     let g_hi = |t: f64, y: &SVector<f64, NF>| mach(t, y) - hi;
                     let never = |_t: f64, _y: &SVector<f64, NF>| 1.0;
                     let evs = [
-                        Event { g: &g_imp, direction: Direction::Falling },
-                        Event { g: &g_apo, direction: Direction::Falling },
-                        Event { g: if has_jumps { &g_lo } else { &never }, direction: Direction::Either },
-                        Event { g: if has_jumps { &g_hi } else { &never }, direction: Direction::Either },
+                        Event {
+                            g: &g_imp,
+                            direction: Direction::Falling,
+                        },
+                        Event {
+                            g: &g_apo,
+                            direction: Direction::Falling,
+                        },
+                        Event {
+                            g: if has_jumps { &g_lo } else { &never },
+                            direction: Direction::Either,
+                        },
+                        Event {
+                            g: if has_jumps { &g_hi } else { &never },
+                            direction: Direction::Either,
+                        },
                     ];
-                    let out = integrate(&sys, t, yf, t_next, h_guess, &set, &evs, &mut stats, observer!(sn))
-                        .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
+                    let out = integrate(
+                        &sys,
+                        t,
+                        yf,
+                        t_next,
+                        h_guess,
+                        &set,
+                        &evs,
+                        &mut stats,
+                        observer!(sn),
+                    )
+                    .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
                     h_guess = Some(out.h_last);
                     y = Y::Free(out.y);
                     (out.stop, out.t)

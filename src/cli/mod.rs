@@ -1,0 +1,208 @@
+//! The `vsb` command line: thin argument parsing over the library; all work in [`run`].
+
+use crate::error::{Error, Result};
+use crate::report::{self, RunJson};
+use crate::sim::{FlyOptions, Formulation, Simulation, Until};
+use crate::Mission;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Launch-vehicle design and 3-DOF ascent simulation (the VSB-30 family and beyond).
+#[derive(Debug, Parser)]
+#[command(name = "vsb", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Fly a mission file: events, burnout state, orbit or apogee, loads, ΔV budget.
+    Run(RunArgs),
+    /// Validate a mission file without flying it.
+    Check(CheckArgs),
+}
+
+/// Equations of motion to integrate.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum FormulationArg {
+    /// Inertial Cartesian (singularity-free, default).
+    Cartesian,
+    /// The thesis's spherical equations.
+    Spherical,
+}
+
+/// `vsb run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Mission file (TOML).
+    pub mission: PathBuf,
+    /// Print one JSON object instead of the readable report.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the trajectory to this CSV file (every --dt seconds plus a row at each event).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Trajectory sampling interval for --csv, seconds.
+    #[arg(long, default_value_t = 1.0, value_name = "SECONDS")]
+    pub dt: f64,
+    /// How far to fly: impact, apogee (first after last burnout), burnout, or a time since
+    /// liftoff such as 600, 600s, 45min, 2h, 1d. Default: impact for a suborbital flight, the
+    /// first apogee after last burnout for an orbital one.
+    #[arg(long, value_name = "WHEN")]
+    pub until: Option<String>,
+    /// Equations of motion.
+    #[arg(long, value_enum, default_value_t = FormulationArg::Cartesian)]
+    pub formulation: FormulationArg,
+    /// Override the mission's integrator relative tolerance.
+    #[arg(long)]
+    pub rtol: Option<f64>,
+}
+
+/// `vsb check`.
+#[derive(Debug, clap::Args)]
+pub struct CheckArgs {
+    /// Mission file (TOML).
+    pub mission: PathBuf,
+}
+
+/// Parses `--until`.
+pub fn parse_until(s: &str) -> Result<Until> {
+    let t = s.trim();
+    match t {
+        "impact" => return Ok(Until::Impact),
+        "apogee" => return Ok(Until::Apogee),
+        "burnout" => return Ok(Until::Burnout),
+        _ => {}
+    }
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '+'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let factor = match unit {
+        "" | "s" => 1.0,
+        "min" => 60.0,
+        "h" => 3600.0,
+        "d" => 86_400.0,
+        _ => f64::NAN,
+    };
+    match num.parse::<f64>() {
+        Ok(x) if factor.is_finite() && x.is_finite() && x > 0.0 => Ok(Until::Time(x * factor)),
+        _ => Err(Error::Invalid(format!(
+            "--until: expected impact, apogee, burnout or a positive time such as 600, 600s, \
+             45min, 2h, 1d (got {s:?})"
+        ))),
+    }
+}
+
+fn run_flight(a: &RunArgs) -> Result<String> {
+    let mut mission = Mission::load(&a.mission)?;
+    if let Some(r) = a.rtol {
+        if !(r.is_finite() && (1e-14..=1e-2).contains(&r)) {
+            return Err(Error::Invalid(format!(
+                "--rtol must be in [1e-14, 1e-2] (got {r})"
+            )));
+        }
+        mission.integrator.rtol = r;
+    }
+    if a.csv.is_some() && !(a.dt.is_finite() && a.dt > 0.0) {
+        return Err(Error::Invalid(format!(
+            "--dt must be > 0 seconds (got {})",
+            a.dt
+        )));
+    }
+    let until = match &a.until {
+        Some(s) => parse_until(s)?,
+        None => Until::Auto,
+    };
+    let formulation = match a.formulation {
+        FormulationArg::Cartesian => Formulation::Cartesian,
+        FormulationArg::Spherical => Formulation::Spherical,
+    };
+    let sim = Simulation::new(mission);
+    let flight = sim.fly(&FlyOptions {
+        formulation,
+        until,
+        sample_dt_s: a.csv.as_ref().map(|_| a.dt),
+        track_extrema: true,
+    })?;
+    let m = &sim.mission;
+    let j = RunJson::new(m, &flight, formulation);
+    // Build every output before writing any, so a failure writes nothing.
+    let csv = match &a.csv {
+        Some(_) => Some(report::trajectory_csv(&flight)?),
+        None => None,
+    };
+    let out = if a.json {
+        serde_json::to_string_pretty(&j).map_err(|e| Error::Invalid(e.to_string()))? + "\n"
+    } else {
+        report::text(m, &flight, &j)
+    };
+    if let (Some(path), Some(bytes)) = (&a.csv, csv) {
+        report::write_atomic(path, &bytes)?;
+    }
+    Ok(out)
+}
+
+fn check(a: &CheckArgs) -> Result<String> {
+    let m = Mission::load(&a.mission)?;
+    let v = &m.vehicle;
+    let mut s = format!(
+        "{}: ok — {} stage(s), lift-off mass {:.3} kg, payload {:.3} kg\n",
+        a.mission.display(),
+        v.stages.len(),
+        v.liftoff_mass_kg(),
+        v.payload.mass_kg
+    );
+    for (k, st) in v.stages.iter().enumerate() {
+        s += &format!(
+            "  stage {} {:<20} propellant {:>9.3} kg, structure {:>8.3} kg, Isp {:.1} s, burn {:.3} s, thrust {:.1} N\n",
+            k + 1,
+            st.name,
+            st.propellant_mass_kg,
+            st.structural_mass_kg,
+            st.engine.isp_s,
+            st.engine.burn_time_s,
+            st.engine.initial_thrust_n()
+        );
+    }
+    Ok(s)
+}
+
+/// Runs a parsed command, returning what to print on stdout.
+pub fn run(cli: Cli) -> Result<String> {
+    match cli.command {
+        Command::Run(a) => run_flight(&a),
+        Command::Check(a) => check(&a),
+    }
+}
+
+/// The whole program: parse, run, print, exit code (2 for bad input, 1 for a failed run).
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(out) => {
+            let mut stdout = std::io::stdout().lock();
+            match stdout
+                .write_all(out.as_bytes())
+                .and_then(|_| stdout.flush())
+            {
+                Ok(()) => ExitCode::SUCCESS,
+                // A closed pipe (`vsb run … | head`) is not an error.
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: writing to stdout: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -1,0 +1,474 @@
+//! Outputs of a flight: the `--json` contract, the readable report and the trajectory CSV.
+//!
+//! Units are converted here (km, degrees, kPa) and carried in every field name.
+
+use crate::consts::R_EARTH_M;
+use crate::error::{Error, Result};
+use crate::integrate::Stats;
+use crate::sim::{EndReason, Flight, Formulation, Snapshot};
+use crate::Mission;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+/// State at an instant, user units.
+#[derive(Debug, Clone, Serialize)]
+pub struct StateJson {
+    /// Time since liftoff, s.
+    pub time_s: f64,
+    /// Altitude over R_E, km.
+    pub altitude_km: f64,
+    /// Geocentric latitude, degrees.
+    pub latitude_deg: f64,
+    /// Earth-fixed longitude, degrees.
+    pub longitude_deg: f64,
+    /// Inertial speed, m/s.
+    pub speed_inertial_m_s: f64,
+    /// Speed relative to the rotating Earth, m/s.
+    pub speed_relative_m_s: f64,
+    /// Flight-path angle of the relative velocity (the thesis's φ), degrees.
+    pub flight_path_angle_deg: f64,
+    /// Flight-path angle of the inertial velocity, degrees.
+    pub flight_path_angle_inertial_deg: f64,
+    /// Azimuth of the relative velocity, degrees from north toward east.
+    pub azimuth_deg: f64,
+    /// Mass, kg.
+    pub mass_kg: f64,
+}
+
+impl From<&Snapshot> for StateJson {
+    fn from(s: &Snapshot) -> Self {
+        StateJson {
+            time_s: s.t,
+            altitude_km: s.altitude_m() / 1e3,
+            latitude_deg: s.latitude_rad().to_degrees(),
+            longitude_deg: s.longitude_rad().to_degrees(),
+            speed_inertial_m_s: s.v_inertial.norm(),
+            speed_relative_m_s: s.v_relative.norm(),
+            flight_path_angle_deg: s.flight_path_angle_rad().to_degrees(),
+            flight_path_angle_inertial_deg: s.flight_path_angle_inertial_rad().to_degrees(),
+            azimuth_deg: s.azimuth_rad().to_degrees(),
+            mass_kg: s.mass_kg,
+        }
+    }
+}
+
+/// Osculating orbit, user units (altitudes over R_E = 6378.137 km).
+#[derive(Debug, Clone, Serialize)]
+pub struct OrbitJson {
+    /// Perigee altitude, km.
+    pub perigee_altitude_km: f64,
+    /// Apogee altitude, km (null when unbound).
+    pub apogee_altitude_km: Option<f64>,
+    /// Semi-major axis, km.
+    pub semi_major_axis_km: f64,
+    /// Eccentricity.
+    pub eccentricity: f64,
+    /// Inclination, degrees.
+    pub inclination_deg: f64,
+    /// Period, s (null when unbound).
+    pub period_s: Option<f64>,
+}
+
+/// One event, user units.
+#[derive(Debug, Clone, Serialize)]
+pub struct EventJson {
+    /// Event name.
+    pub name: String,
+    /// Time since liftoff, s.
+    pub time_s: f64,
+    /// Altitude, km.
+    pub altitude_km: f64,
+    /// Inertial speed, m/s.
+    pub speed_inertial_m_s: f64,
+    /// Relative speed, m/s.
+    pub speed_relative_m_s: f64,
+    /// Relative flight-path angle, degrees.
+    pub flight_path_angle_deg: f64,
+    /// Mass, kg.
+    pub mass_kg: f64,
+}
+
+/// ΔV budget, m/s.
+#[derive(Debug, Clone, Serialize)]
+pub struct DeltaVJson {
+    /// Σ v_e ln(m0/mf) over the burns flown.
+    pub ideal: f64,
+    /// Gravity loss along the inertial velocity.
+    pub gravity_loss: f64,
+    /// Drag loss along the inertial velocity.
+    pub drag_loss: f64,
+    /// Thrust misalignment with the inertial velocity, and the launcher's guiding force.
+    pub steering_loss: f64,
+    /// ω r cos δ at the site (eq 4.8).
+    pub earth_rotation_gain: f64,
+    /// Inertial speed at liftoff.
+    pub initial_inertial_speed: f64,
+    /// Inertial speed at last burnout.
+    pub final_inertial_speed: f64,
+    /// initial + ideal − losses − final (integration error only).
+    pub closure_error: f64,
+}
+
+/// Integrator statistics and settings.
+#[derive(Debug, Clone, Serialize)]
+pub struct IntegratorJson {
+    /// Right-hand-side evaluations.
+    pub rhs_evaluations: u64,
+    /// Accepted steps.
+    pub steps_accepted: u64,
+    /// Rejected steps.
+    pub steps_rejected: u64,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// `cartesian` or `spherical`.
+    pub formulation: &'static str,
+}
+
+/// How the flight ended.
+#[derive(Debug, Clone, Serialize)]
+pub struct EndJson {
+    /// `impact`, `apogee`, `burnout`, `time` or `coast-limit`.
+    pub reason: &'static str,
+    /// Final state.
+    pub state: StateJson,
+}
+
+/// The `vsb run --json` object: a stable contract for scripts.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunJson {
+    /// Mission name.
+    pub mission: String,
+    /// `orbit` when the osculating perigee at last burnout ≥ the threshold, else `suborbital`.
+    pub outcome: &'static str,
+    /// The threshold, km.
+    pub orbit_threshold_km: f64,
+    /// Highest altitude on the flown trajectory, km.
+    pub apogee_altitude_km: f64,
+    /// Its time, s.
+    pub apogee_time_s: f64,
+    /// Maximum dynamic pressure from liftoff to last burnout, kPa.
+    pub max_dynamic_pressure_kpa: f64,
+    /// Its time, s.
+    pub max_dynamic_pressure_time_s: f64,
+    /// Maximum Mach number from liftoff to last burnout.
+    pub max_mach: f64,
+    /// Its time, s.
+    pub max_mach_time_s: f64,
+    /// State at the last stage's burnout.
+    pub burnout: StateJson,
+    /// Osculating elements at last burnout.
+    pub orbit: OrbitJson,
+    /// ΔV budget to last burnout, m/s.
+    pub delta_v_m_s: DeltaVJson,
+    /// Events in time order.
+    pub events: Vec<EventJson>,
+    /// Integrator work and settings.
+    pub integrator: IntegratorJson,
+    /// Where the flight stopped.
+    pub end: EndJson,
+}
+
+fn opt_finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+fn end_name(r: EndReason) -> &'static str {
+    match r {
+        EndReason::Impact => "impact",
+        EndReason::Apogee => "apogee",
+        EndReason::Burnout => "burnout",
+        EndReason::Time => "time",
+        EndReason::CoastLimit => "coast-limit",
+    }
+}
+
+/// Whether the flight reached orbit by the mission's threshold.
+pub fn is_orbit(m: &Mission, f: &Flight) -> bool {
+    f.elements.perigee_altitude_m() >= m.orbit_threshold_m
+}
+
+impl RunJson {
+    /// The JSON report of a flight.
+    pub fn new(m: &Mission, f: &Flight, formulation: Formulation) -> Self {
+        let el = &f.elements;
+        let b = &f.budget;
+        RunJson {
+            mission: m.name.clone(),
+            outcome: if is_orbit(m, f) {
+                "orbit"
+            } else {
+                "suborbital"
+            },
+            orbit_threshold_km: m.orbit_threshold_m / 1e3,
+            apogee_altitude_km: f.max_altitude.0 / 1e3,
+            apogee_time_s: f.max_altitude.1,
+            max_dynamic_pressure_kpa: f.max_dynamic_pressure.0 / 1e3,
+            max_dynamic_pressure_time_s: f.max_dynamic_pressure.1,
+            max_mach: f.max_mach.0,
+            max_mach_time_s: f.max_mach.1,
+            burnout: StateJson::from(&f.burnout),
+            orbit: OrbitJson {
+                perigee_altitude_km: el.perigee_altitude_m() / 1e3,
+                apogee_altitude_km: opt_finite(el.apogee_altitude_m() / 1e3),
+                semi_major_axis_km: el.semi_major_axis_m / 1e3,
+                eccentricity: el.eccentricity,
+                inclination_deg: el.inclination_rad.to_degrees(),
+                period_s: opt_finite(el.period_s),
+            },
+            delta_v_m_s: DeltaVJson {
+                ideal: b.ideal_m_s,
+                gravity_loss: b.gravity_loss_m_s,
+                drag_loss: b.drag_loss_m_s,
+                steering_loss: b.steering_loss_m_s,
+                earth_rotation_gain: b.earth_rotation_gain_m_s,
+                initial_inertial_speed: b.initial_inertial_speed_m_s,
+                final_inertial_speed: b.final_inertial_speed_m_s,
+                closure_error: b.closure_error_m_s(),
+            },
+            events: f
+                .events
+                .iter()
+                .map(|e| EventJson {
+                    name: e.name.clone(),
+                    time_s: e.state.t,
+                    altitude_km: e.state.altitude_m() / 1e3,
+                    speed_inertial_m_s: e.state.v_inertial.norm(),
+                    speed_relative_m_s: e.state.v_relative.norm(),
+                    flight_path_angle_deg: e.state.flight_path_angle_rad().to_degrees(),
+                    mass_kg: e.state.mass_kg,
+                })
+                .collect(),
+            integrator: integrator_json(&f.stats, m, formulation),
+            end: EndJson {
+                reason: end_name(f.end_reason),
+                state: StateJson::from(&f.end),
+            },
+        }
+    }
+}
+
+fn integrator_json(s: &Stats, m: &Mission, formulation: Formulation) -> IntegratorJson {
+    IntegratorJson {
+        rhs_evaluations: s.rhs_evaluations,
+        steps_accepted: s.steps_accepted,
+        steps_rejected: s.steps_rejected,
+        rtol: m.integrator.rtol,
+        atol: m.integrator.atol,
+        formulation: match formulation {
+            Formulation::Cartesian => "cartesian",
+            Formulation::Spherical => "spherical",
+        },
+    }
+}
+
+/// Rounds away −0.000-style negative zeros for display.
+fn z(x: f64) -> f64 {
+    if x.abs() < 5e-10 {
+        0.0
+    } else {
+        x
+    }
+}
+
+/// The readable report.
+pub fn text(m: &Mission, f: &Flight, j: &RunJson) -> String {
+    let mut o = String::new();
+    let src = m
+        .source
+        .as_ref()
+        .map(|p| format!(" ({})", p.display()))
+        .unwrap_or_default();
+    let _ = writeln!(o, "{}{src}", m.name);
+    let _ = writeln!(
+        o,
+        "outcome: {} (osculating perigee at last burnout {:.3} km; orbit threshold {:.1} km)\n",
+        j.outcome, j.orbit.perigee_altitude_km, j.orbit_threshold_km
+    );
+    let _ = writeln!(
+        o,
+        "{:>10}  {:<22} {:>13} {:>15} {:>15} {:>9} {:>10}",
+        "time [s]",
+        "event",
+        "altitude [km]",
+        "v_inert [m/s]",
+        "v_rel [m/s]",
+        "fpa [°]",
+        "mass [kg]"
+    );
+    for e in &j.events {
+        let _ = writeln!(
+            o,
+            "{:>10.3}  {:<22} {:>13.3} {:>15.3} {:>15.3} {:>9.3} {:>10.3}",
+            e.time_s,
+            e.name,
+            z(e.altitude_km),
+            e.speed_inertial_m_s,
+            e.speed_relative_m_s,
+            z(e.flight_path_angle_deg),
+            e.mass_kg
+        );
+    }
+    let b = &j.burnout;
+    let _ = writeln!(o, "\nlast burnout (t = {:.3} s)", b.time_s);
+    let _ = writeln!(
+        o,
+        "  altitude {:.3} km at {:.4}° N, {:.4}° E",
+        b.altitude_km, b.latitude_deg, b.longitude_deg
+    );
+    let _ = writeln!(
+        o,
+        "  speed {:.3} m/s inertial, {:.3} m/s relative",
+        b.speed_inertial_m_s, b.speed_relative_m_s
+    );
+    let _ = writeln!(
+        o,
+        "  flight-path angle {:.4}° relative, {:.4}° inertial; azimuth {:.3}°; mass {:.3} kg",
+        b.flight_path_angle_deg, b.flight_path_angle_inertial_deg, b.azimuth_deg, b.mass_kg
+    );
+    let r = &j.orbit;
+    let _ = writeln!(
+        o,
+        "\nosculating orbit at last burnout (altitudes over R_E = {:.3} km)",
+        R_EARTH_M / 1e3
+    );
+    let fmt_opt = |x: Option<f64>, p: usize| match x {
+        Some(v) => format!("{v:.p$}"),
+        None => "unbound".into(),
+    };
+    let _ = writeln!(
+        o,
+        "  perigee {:.3} km, apogee {} km, a {:.3} km, e {:.6}, i {:.3}°, period {} s",
+        r.perigee_altitude_km,
+        fmt_opt(r.apogee_altitude_km, 3),
+        r.semi_major_axis_km,
+        r.eccentricity,
+        r.inclination_deg,
+        fmt_opt(r.period_s, 1)
+    );
+    let _ = writeln!(
+        o,
+        "\nhighest altitude flown {:.3} km at t = {:.3} s",
+        j.apogee_altitude_km, j.apogee_time_s
+    );
+    let _ = writeln!(
+        o,
+        "max dynamic pressure {:.3} kPa at t = {:.3} s; max Mach {:.3} at t = {:.3} s (liftoff to last burnout)",
+        j.max_dynamic_pressure_kpa, j.max_dynamic_pressure_time_s, j.max_mach, j.max_mach_time_s
+    );
+    let d = &j.delta_v_m_s;
+    let _ = writeln!(o, "\nΔV budget to last burnout [m/s]");
+    let _ = writeln!(o, "  ideal Σ v_e ln(m0/mf)      {:>10.3}", d.ideal);
+    let _ = writeln!(o, "  gravity loss               {:>10.3}", -d.gravity_loss);
+    let _ = writeln!(o, "  drag loss                  {:>10.3}", -d.drag_loss);
+    let _ = writeln!(o, "  steering loss              {:>10.3}", -d.steering_loss);
+    let _ = writeln!(
+        o,
+        "  inertial speed at liftoff  {:>10.3}   (Earth rotation, eq 4.8: {:.3})",
+        d.initial_inertial_speed, d.earth_rotation_gain
+    );
+    let _ = writeln!(
+        o,
+        "  = inertial speed at burnout {:>9.3}   (closure error {:.2e})",
+        d.final_inertial_speed, d.closure_error
+    );
+    let s = &j.integrator;
+    let _ = writeln!(
+        o,
+        "\nintegrator: Dormand–Prince 5(4), {} equations, rtol {:e}, atol {:e}: {} RHS evaluations, {} steps accepted, {} rejected",
+        s.formulation, s.rtol, s.atol, s.rhs_evaluations, s.steps_accepted, s.steps_rejected
+    );
+    let _ = writeln!(
+        o,
+        "stopped at {} (t = {:.3} s, altitude {:.3} km)",
+        j.end.reason,
+        j.end.state.time_s,
+        z(j.end.state.altitude_km)
+    );
+    let _ = f;
+    o
+}
+
+/// The trajectory CSV header (units in every column name).
+pub const CSV_HEADER: [&str; 15] = [
+    "time_s",
+    "event",
+    "altitude_km",
+    "latitude_deg",
+    "longitude_deg",
+    "speed_relative_m_s",
+    "speed_inertial_m_s",
+    "flight_path_angle_deg",
+    "azimuth_deg",
+    "mass_kg",
+    "thrust_n",
+    "drag_n",
+    "mach",
+    "knudsen",
+    "dynamic_pressure_kpa",
+];
+
+/// The trajectory as CSV bytes.
+pub fn trajectory_csv(f: &Flight) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::with_capacity(128 * (f.samples.len() + 1)));
+    let io = |e: csv::Error| Error::Invalid(format!("CSV encoding failed: {e}"));
+    w.write_record(CSV_HEADER).map_err(io)?;
+    for s in &f.samples {
+        let st = &s.state;
+        w.write_record([
+            format!("{:.6}", st.t),
+            s.event.clone().unwrap_or_default(),
+            format!("{:.6}", z(st.altitude_m() / 1e3)),
+            format!("{:.6}", st.latitude_rad().to_degrees()),
+            format!("{:.6}", st.longitude_rad().to_degrees()),
+            format!("{:.4}", st.v_relative.norm()),
+            format!("{:.4}", st.v_inertial.norm()),
+            format!("{:.5}", z(st.flight_path_angle_rad().to_degrees())),
+            format!("{:.5}", st.azimuth_rad().to_degrees()),
+            format!("{:.4}", st.mass_kg),
+            format!("{:.3}", s.thrust_n),
+            format!("{:.4}", s.drag_n),
+            format!("{:.5}", s.mach),
+            format!("{:.6e}", s.knudsen),
+            format!("{:.5}", s.dynamic_pressure_pa / 1e3),
+        ])
+        .map_err(io)?;
+    }
+    w.into_inner()
+        .map_err(|e| Error::Invalid(format!("CSV encoding failed: {e}")))
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, then a rename, so a failure
+/// never leaves a half-written file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let io = |e: std::io::Error| Error::Io {
+        path: path.display().to_string(),
+        source: e,
+    };
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::Invalid(format!("{}: not a file name", path.display())))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
+    Ok(())
+}
