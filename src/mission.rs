@@ -139,6 +139,14 @@ pub struct EnvironmentFile {
     /// J4 override.
     #[serde(default)]
     pub j4: Option<f64>,
+    /// Whether the Earth rotates (default true; false gives an inertial, non-rotating Earth
+    /// and atmosphere, for analytic checks).
+    #[serde(default = "default_true")]
+    pub earth_rotation: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_gravity() -> GravityKind {
@@ -153,6 +161,7 @@ impl Default for EnvironmentFile {
             j2: None,
             j3: None,
             j4: None,
+            earth_rotation: true,
         }
     }
 }
@@ -314,6 +323,8 @@ pub struct Mission {
     pub vehicle: Vehicle,
     /// Orbit threshold on the osculating perigee altitude, m.
     pub orbit_threshold_m: f64,
+    /// Earth rotation rate, rad/s (0 when `earth_rotation = false`).
+    pub earth_rotation_rad_s: f64,
 }
 
 impl Mission {
@@ -651,6 +662,11 @@ impl Mission {
             integrator,
             vehicle,
             orbit_threshold_m: orbit_threshold_km * 1e3,
+            earth_rotation_rad_s: if e.earth_rotation {
+                crate::consts::OMEGA_EARTH_RAD_S
+            } else {
+                0.0
+            },
         })
     }
 

@@ -15,7 +15,7 @@
 //! (û the thrust direction, N the launcher's constraint force), so that
 //! `|v_I(t)| = |v_I(0)| + Σ v_e ln(m0/mf) − gravity − drag − steering` holds exactly.
 
-use crate::consts::{OMEGA_EARTH_RAD_S, R_EARTH_M};
+use crate::consts::R_EARTH_M;
 use crate::integrate::System;
 use crate::models::aero::{flow, Drag, Flow};
 use crate::models::atmosphere::{AtmState, AtmosphereModel};
@@ -47,6 +47,8 @@ pub struct Models {
     pub gravity: Gravity,
     /// Drag.
     pub drag: Drag,
+    /// Earth rotation rate, rad/s (`consts::OMEGA_EARTH_RAD_S`, or 0 for a non-rotating Earth).
+    pub omega_rad_s: f64,
 }
 
 /// The discrete configuration of one integration arc.
@@ -119,10 +121,10 @@ pub fn local_frame(r: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64
     (up, east, north)
 }
 
-/// ω × r for the Earth's rotation about +z.
+/// ω × r for the Earth's rotation at `w` rad/s about +z.
 #[inline]
-pub fn omega_cross(r: &Vector3<f64>) -> Vector3<f64> {
-    Vector3::new(-OMEGA_EARTH_RAD_S * r.y, OMEGA_EARTH_RAD_S * r.x, 0.0)
+pub fn omega_cross(w: f64, r: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(-w * r.y, w * r.x, 0.0)
 }
 
 /// Constraint (launcher) acceleration components that keep φ and A fixed: the free-flight
@@ -131,6 +133,7 @@ pub fn omega_cross(r: &Vector3<f64>) -> Vector3<f64> {
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn hold_constraint(
+    w: f64,
     r: f64,
     sd: f64,
     cdl: f64,
@@ -140,7 +143,6 @@ fn hold_constraint(
     g_c: f64,
     g_d: f64,
 ) -> (f64, f64) {
-    let w = OMEGA_EARTH_RAD_S;
     let (sp, cp) = phi.sin_cos();
     let (sa, ca) = az.sin_cos();
     let v_phidot = (v * v / r) * cp - g_c * cp - g_d * sp * ca
@@ -166,7 +168,7 @@ impl System<NF> for CartesianFree<'_> {
         let v = Vector3::new(y[3], y[4], y[5]);
         let m = y[IM_F];
         let rn = r.norm();
-        let v_rel = v - omega_cross(&r);
+        let v_rel = v - omega_cross(self.models.omega_rad_s, &r);
         let vr = v_rel.norm();
         let l = self.models.loads(&self.phase, t, rn - R_EARTH_M, vr);
         let u = if vr > 0.0 { v_rel / vr } else { v / v.norm() };
@@ -225,14 +227,15 @@ impl System<NH> for CartesianHold<'_> {
         let cdl = (1.0 - sd * sd).sqrt();
         let lg = self.models.gravity.local(rn, sd, cdl);
         let g = up * (-lg.g_c) + north * lg.g_delta;
-        let wxr = omega_cross(&r);
+        let w = self.models.omega_rad_s;
+        let wxr = omega_cross(w, &r);
         // ω × (ω × r) = −ω² (x, y, 0).
-        let w2 = OMEGA_EARTH_RAD_S * OMEGA_EARTH_RAD_S;
+        let w2 = w * w;
         let wwr = Vector3::new(-w2 * r.x, -w2 * r.y, 0.0);
         let vdot = (l.thrust_n - l.drag_n) / m + u.dot(&g) - u.dot(&wwr);
         let v_i = u * v + wxr;
         let vi = v_i / v_i.norm();
-        let (n_phi, n_az) = hold_constraint(rn, sd, cdl, v, phi, az, lg.g_c, lg.g_delta);
+        let (n_phi, n_az) = hold_constraint(w, rn, sd, cdl, v, phi, az, lg.g_c, lg.g_delta);
         let e_phi = up * cp - east * (sp * sa) - north * (sp * ca);
         let e_az = east * ca - north * sa;
         let n_acc = e_phi * n_phi + e_az * n_az;
@@ -253,11 +256,11 @@ impl System<NH> for CartesianHold<'_> {
 
 /// Inertial velocity (up, east, north components) and thrust direction of a spherical state.
 #[inline]
-fn spherical_dirs(r: f64, cdl: f64, v: f64, phi: f64, az: f64) -> (Vector3<f64>, Vector3<f64>) {
+fn spherical_dirs(w: f64, r: f64, cdl: f64, v: f64, phi: f64, az: f64) -> (Vector3<f64>, Vector3<f64>) {
     let (sp, cp) = phi.sin_cos();
     let (sa, ca) = az.sin_cos();
     let u = Vector3::new(sp, cp * sa, cp * ca);
-    let vi = u * v + Vector3::new(0.0, OMEGA_EARTH_RAD_S * r * cdl, 0.0);
+    let vi = u * v + Vector3::new(0.0, w * r * cdl, 0.0);
     (u, vi)
 }
 
@@ -273,7 +276,7 @@ impl System<NF> for SphericalFree<'_> {
     #[inline]
     fn derivs(&self, t: f64, y: &SVector<f64, NF>) -> SVector<f64, NF> {
         let (r, dl, v, phi, az, m) = (y[0], y[1], y[3], y[4], y[5], y[IM_F]);
-        let w = OMEGA_EARTH_RAD_S;
+        let w = self.models.omega_rad_s;
         let (sd, cdl) = dl.sin_cos();
         let (sp, cp) = phi.sin_cos();
         let (sa, ca) = az.sin_cos();
@@ -295,7 +298,7 @@ impl System<NF> for SphericalFree<'_> {
             - 2.0 * w * v * (sp * ca * cdl - cp * sd))
             / (v * cp);
         d[IM_F] = -l.mass_flow_kg_s;
-        let (u, vi) = spherical_dirs(r, cdl, v, phi, az);
+        let (u, vi) = spherical_dirs(w, r, cdl, v, phi, az);
         let vi = vi / vi.norm();
         let g = Vector3::new(-g_c, 0.0, g_d);
         let cos_iu = vi.dot(&u);
@@ -319,7 +322,7 @@ impl System<NH> for SphericalHold<'_> {
     fn derivs(&self, t: f64, y: &SVector<f64, NH>) -> SVector<f64, NH> {
         let (r, dl, v, m) = (y[0], y[1], y[3], y[IM_H]);
         let (phi, az) = self.phase.launch;
-        let w = OMEGA_EARTH_RAD_S;
+        let w = self.models.omega_rad_s;
         let (sd, cdl) = dl.sin_cos();
         let (sp, cp) = phi.sin_cos();
         let (sa, ca) = az.sin_cos();
@@ -334,10 +337,10 @@ impl System<NH> for SphericalHold<'_> {
             + g_d * cp * ca
             + w * w * r * cdl * (sp * cdl - cp * ca * sd);
         d[IM_H] = -l.mass_flow_kg_s;
-        let (u, vi) = spherical_dirs(r, cdl, v, phi, az);
+        let (u, vi) = spherical_dirs(w, r, cdl, v, phi, az);
         let vi = vi / vi.norm();
         let g = Vector3::new(-g_c, 0.0, g_d);
-        let (n_phi, n_az) = hold_constraint(r, sd, cdl, v, phi, az, g_c, g_d);
+        let (n_phi, n_az) = hold_constraint(w, r, sd, cdl, v, phi, az, g_c, g_d);
         let e_phi = Vector3::new(cp, -sp * sa, -sp * ca);
         let e_az = Vector3::new(0.0, ca, -sa);
         let n_acc = e_phi * n_phi + e_az * n_az;

@@ -4,7 +4,7 @@
 
 pub mod dynamics;
 
-use crate::consts::{MU_EARTH_M3_S2, OMEGA_EARTH_RAD_S, R_EARTH_M};
+use crate::consts::{MU_EARTH_M3_S2, R_EARTH_M};
 use crate::error::{Error, Result};
 use crate::integrate::{
     integrate, Direction, Event, IntegrationError, Settings, Stats, Step, Stop, System,
@@ -75,6 +75,8 @@ pub struct Snapshot {
     pub mass_kg: f64,
     /// Gravity, drag and steering loss integrals, m/s.
     pub losses: [f64; 3],
+    /// Angle the Earth has turned since liftoff, ω t, rad.
+    pub earth_angle_rad: f64,
 }
 
 impl Snapshot {
@@ -88,7 +90,7 @@ impl Snapshot {
     }
     /// Earth-fixed longitude in (−π, π], rad.
     pub fn longitude_rad(&self) -> f64 {
-        let l = self.r.y.atan2(self.r.x) - OMEGA_EARTH_RAD_S * self.t;
+        let l = self.r.y.atan2(self.r.x) - self.earth_angle_rad;
         (l + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
     }
     /// Flight-path angle of the relative velocity above the local horizontal, rad.
@@ -247,14 +249,14 @@ trait Form {
     type Hold<'a>: System<NH>;
     fn free<'a>(m: &'a Models, ph: Phase<'a>) -> Self::Free<'a>;
     fn hold<'a>(m: &'a Models, ph: Phase<'a>) -> Self::Hold<'a>;
-    fn snap_free(t: f64, y: &SVector<f64, NF>) -> Snapshot;
-    fn snap_hold(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot;
+    fn snap_free(w: f64, t: f64, y: &SVector<f64, NF>) -> Snapshot;
+    fn snap_hold(w: f64, t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot;
     /// Radial distance of a free state (for the impact event, cheap).
     fn radius_free(y: &SVector<f64, NF>) -> f64;
     fn radius_hold(y: &SVector<f64, NH>) -> f64;
-    fn hold_to_free(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF>;
+    fn hold_to_free(w: f64, t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF>;
     fn initial_hold(r0: &Vector3<f64>, mass: f64) -> SVector<f64, NH>;
-    fn initial_free(r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF>;
+    fn initial_free(w: f64, r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF>;
     fn set_mass_free(y: &mut SVector<f64, NF>, m: f64) {
         y[IM_F] = m;
     }
@@ -274,28 +276,30 @@ impl Form for Cart {
     fn hold<'a>(models: &'a Models, phase: Phase<'a>) -> CartesianHold<'a> {
         CartesianHold { models, phase }
     }
-    fn snap_free(t: f64, y: &SVector<f64, NF>) -> Snapshot {
+    fn snap_free(w: f64, t: f64, y: &SVector<f64, NF>) -> Snapshot {
         let r = Vector3::new(y[0], y[1], y[2]);
         let v = Vector3::new(y[3], y[4], y[5]);
         Snapshot {
             t,
             r,
             v_inertial: v,
-            v_relative: v - omega_cross(&r),
+            v_relative: v - omega_cross(w, &r),
             mass_kg: y[IM_F],
             losses: losses_of(y, IL_F),
+            earth_angle_rad: w * t,
         }
     }
-    fn snap_hold(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot {
+    fn snap_hold(w: f64, t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot {
         let r = Vector3::new(y[0], y[1], y[2]);
         let vr = CartesianHold::direction(launch, &r) * y[3];
         Snapshot {
             t,
             r,
-            v_inertial: vr + omega_cross(&r),
+            v_inertial: vr + omega_cross(w, &r),
             v_relative: vr,
             mass_kg: y[IM_H],
             losses: losses_of(y, IL_H),
+            earth_angle_rad: w * t,
         }
     }
     fn radius_free(y: &SVector<f64, NF>) -> f64 {
@@ -304,9 +308,9 @@ impl Form for Cart {
     fn radius_hold(y: &SVector<f64, NH>) -> f64 {
         (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt()
     }
-    fn hold_to_free(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF> {
-        let s = Self::snap_hold(t, y, launch);
-        Self::initial_free(&s.r, &s.v_relative, s.mass_kg) + loss_vec(&s.losses)
+    fn hold_to_free(w: f64, t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF> {
+        let s = Self::snap_hold(w, t, y, launch);
+        Self::initial_free(w, &s.r, &s.v_relative, s.mass_kg) + loss_vec(&s.losses)
     }
     fn initial_hold(r0: &Vector3<f64>, mass: f64) -> SVector<f64, NH> {
         let mut y = SVector::<f64, NH>::zeros();
@@ -316,8 +320,8 @@ impl Form for Cart {
         y[IM_H] = mass;
         y
     }
-    fn initial_free(r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
-        let v = v_rel + omega_cross(r0);
+    fn initial_free(w: f64, r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
+        let v = v_rel + omega_cross(w, r0);
         let mut y = SVector::<f64, NF>::zeros();
         y[0] = r0.x;
         y[1] = r0.y;
@@ -341,8 +345,8 @@ fn loss_vec(l: &[f64; 3]) -> SVector<f64, NF> {
 struct Sph;
 impl Sph {
     /// Inertial position of (r, δ, Earth-fixed λ) at time t.
-    fn position(t: f64, r: f64, dl: f64, lon: f64) -> Vector3<f64> {
-        let lam = lon + OMEGA_EARTH_RAD_S * t;
+    fn position(w: f64, t: f64, r: f64, dl: f64, lon: f64) -> Vector3<f64> {
+        let lam = lon + w * t;
         Vector3::new(dl.cos() * lam.cos(), dl.cos() * lam.sin(), dl.sin()) * r
     }
     fn rel_velocity(r: &Vector3<f64>, v: f64, phi: f64, az: f64) -> Vector3<f64> {
@@ -359,28 +363,30 @@ impl Form for Sph {
     fn hold<'a>(models: &'a Models, phase: Phase<'a>) -> SphericalHold<'a> {
         SphericalHold { models, phase }
     }
-    fn snap_free(t: f64, y: &SVector<f64, NF>) -> Snapshot {
-        let r = Self::position(t, y[0], y[1], y[2]);
+    fn snap_free(w: f64, t: f64, y: &SVector<f64, NF>) -> Snapshot {
+        let r = Self::position(w, t, y[0], y[1], y[2]);
         let vr = Self::rel_velocity(&r, y[3], y[4], y[5]);
         Snapshot {
             t,
             r,
-            v_inertial: vr + omega_cross(&r),
+            v_inertial: vr + omega_cross(w, &r),
             v_relative: vr,
             mass_kg: y[IM_F],
             losses: losses_of(y, IL_F),
+            earth_angle_rad: w * t,
         }
     }
-    fn snap_hold(t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot {
-        let r = Self::position(t, y[0], y[1], y[2]);
+    fn snap_hold(w: f64, t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> Snapshot {
+        let r = Self::position(w, t, y[0], y[1], y[2]);
         let vr = Self::rel_velocity(&r, y[3], launch.0, launch.1);
         Snapshot {
             t,
             r,
-            v_inertial: vr + omega_cross(&r),
+            v_inertial: vr + omega_cross(w, &r),
             v_relative: vr,
             mass_kg: y[IM_H],
             losses: losses_of(y, IL_H),
+            earth_angle_rad: w * t,
         }
     }
     fn radius_free(y: &SVector<f64, NF>) -> f64 {
@@ -389,7 +395,7 @@ impl Form for Sph {
     fn radius_hold(y: &SVector<f64, NH>) -> f64 {
         y[0]
     }
-    fn hold_to_free(_t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF> {
+    fn hold_to_free(_w: f64, _t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF> {
         let mut f = SVector::<f64, NF>::zeros();
         f[0] = y[0];
         f[1] = y[1];
@@ -411,7 +417,7 @@ impl Form for Sph {
         y[IM_H] = mass;
         y
     }
-    fn initial_free(r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
+    fn initial_free(_w: f64, r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
         let mut y = SVector::<f64, NF>::zeros();
         y[0] = r0.norm();
         y[1] = (r0.z / y[0]).asin();
@@ -475,6 +481,7 @@ impl Simulation {
             atmosphere: mission.atmosphere_model(),
             gravity: mission.gravity,
             drag: mission.drag.clone(),
+            omega_rad_s: mission.earth_rotation_rad_s,
         };
         let timeline = mission.vehicle.timeline();
         Simulation {
@@ -530,6 +537,7 @@ impl Simulation {
         let n_stages = veh.stages.len();
         let r0 = self.site_position();
         let m0 = veh.liftoff_mass_kg();
+        let w = models.omega_rad_s;
 
         let (mut y, hold_end, rail) =
             match m.departure {
@@ -550,15 +558,15 @@ impl Simulation {
                 Departure::Speed { speed_m_s } => {
                     let u = CartesianHold::direction(launch, &r0);
                     (
-                        Y::Free(F::initial_free(&r0, &(u * speed_m_s), m0)),
+                        Y::Free(F::initial_free(w, &r0, &(u * speed_m_s), m0)),
                         None,
                         None,
                     )
                 }
             };
         let snap = |t: f64, y: &Y| match y {
-            Y::Hold(h) => F::snap_hold(t, h, launch),
-            Y::Free(f) => F::snap_free(t, f),
+            Y::Hold(h) => F::snap_hold(w, t, h, launch),
+            Y::Free(f) => F::snap_free(w, t, f),
         };
 
         let mut t = 0.0;
@@ -589,7 +597,7 @@ impl Simulation {
         };
         let mut stop_at_apogee = false;
         let mut next_sample = 0.0;
-        let earth_rotation_gain = OMEGA_EARTH_RAD_S * r0.norm() * m.latitude_rad.cos();
+        let earth_rotation_gain = w * r0.norm() * m.latitude_rad.cos();
         let initial_inertial_speed = s0.v_inertial.norm();
 
         let push_event = |events: &mut Vec<FlightEvent>,
@@ -767,7 +775,7 @@ impl Simulation {
             let (stop, t_new) = match y {
                 Y::Hold(yh) => {
                     let sys = F::hold(models, ph);
-                    let sn = |t: f64, y: &SVector<f64, NH>| F::snap_hold(t, y, launch);
+                    let sn = |t: f64, y: &SVector<f64, NH>| F::snap_hold(w, t, y, launch);
                     let g_imp = |_t: f64, y: &SVector<f64, NH>| F::radius_hold(y) - R_EARTH_M;
                     let g_apo = |t: f64, y: &SVector<f64, NH>| {
                         let s = sn(t, y);
@@ -823,7 +831,7 @@ impl Simulation {
                 }
                 Y::Free(yf) => {
                     let sys = F::free(models, ph);
-                    let sn = |t: f64, y: &SVector<f64, NF>| F::snap_free(t, y);
+                    let sn = |t: f64, y: &SVector<f64, NF>| F::snap_free(w, t, y);
                     let g_imp = |_t: f64, y: &SVector<f64, NF>| F::radius_free(y) - R_EARTH_M;
                     let g_apo = |t: f64, y: &SVector<f64, NF>| {
                         let s = sn(t, y);
@@ -900,7 +908,7 @@ impl Simulation {
                     }
                     EV_RAIL => {
                         if let Y::Hold(yh) = y {
-                            y = Y::Free(F::hold_to_free(t, &yh, launch));
+                            y = Y::Free(F::hold_to_free(w, t, &yh, launch));
                         }
                         push_event(&mut events, &mut samples, "rail exit".into(), s, &ph_now);
                     }
@@ -908,7 +916,7 @@ impl Simulation {
                 }
             } else if let (Y::Hold(yh), Some(he)) = (y, hold_end) {
                 if t >= he {
-                    y = Y::Free(F::hold_to_free(t, &yh, launch));
+                    y = Y::Free(F::hold_to_free(w, t, &yh, launch));
                     let ph_now = phase_of(burning, lowest, transonic, &ignition_time);
                     push_event(&mut events, &mut samples, "end of hold".into(), s, &ph_now);
                 }
