@@ -256,7 +256,14 @@ impl System<NH> for CartesianHold<'_> {
 
 /// Inertial velocity (up, east, north components) and thrust direction of a spherical state.
 #[inline]
-fn spherical_dirs(w: f64, r: f64, cdl: f64, v: f64, phi: f64, az: f64) -> (Vector3<f64>, Vector3<f64>) {
+fn spherical_dirs(
+    w: f64,
+    r: f64,
+    cdl: f64,
+    v: f64,
+    phi: f64,
+    az: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
     let (sp, cp) = phi.sin_cos();
     let (sa, ca) = az.sin_cos();
     let u = Vector3::new(sp, cp * sa, cp * ca);

@@ -256,7 +256,8 @@ trait Form {
     fn radius_hold(y: &SVector<f64, NH>) -> f64;
     fn hold_to_free(w: f64, t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF>;
     fn initial_hold(r0: &Vector3<f64>, mass: f64) -> SVector<f64, NH>;
-    fn initial_free(w: f64, r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF>;
+    fn initial_free(w: f64, r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64)
+        -> SVector<f64, NF>;
     fn set_mass_free(y: &mut SVector<f64, NF>, m: f64) {
         y[IM_F] = m;
     }
@@ -320,7 +321,12 @@ impl Form for Cart {
         y[IM_H] = mass;
         y
     }
-    fn initial_free(w: f64, r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
+    fn initial_free(
+        w: f64,
+        r0: &Vector3<f64>,
+        v_rel: &Vector3<f64>,
+        mass: f64,
+    ) -> SVector<f64, NF> {
         let v = v_rel + omega_cross(w, r0);
         let mut y = SVector::<f64, NF>::zeros();
         y[0] = r0.x;
@@ -395,7 +401,12 @@ impl Form for Sph {
     fn radius_hold(y: &SVector<f64, NH>) -> f64 {
         y[0]
     }
-    fn hold_to_free(_w: f64, _t: f64, y: &SVector<f64, NH>, launch: (f64, f64)) -> SVector<f64, NF> {
+    fn hold_to_free(
+        _w: f64,
+        _t: f64,
+        y: &SVector<f64, NH>,
+        launch: (f64, f64),
+    ) -> SVector<f64, NF> {
         let mut f = SVector::<f64, NF>::zeros();
         f[0] = y[0];
         f[1] = y[1];
@@ -417,7 +428,12 @@ impl Form for Sph {
         y[IM_H] = mass;
         y
     }
-    fn initial_free(_w: f64, r0: &Vector3<f64>, v_rel: &Vector3<f64>, mass: f64) -> SVector<f64, NF> {
+    fn initial_free(
+        _w: f64,
+        r0: &Vector3<f64>,
+        v_rel: &Vector3<f64>,
+        mass: f64,
+    ) -> SVector<f64, NF> {
         let mut y = SVector::<f64, NF>::zeros();
         y[0] = r0.norm();
         y[1] = (r0.z / y[0]).asin();
@@ -564,6 +580,27 @@ impl Simulation {
                     )
                 }
             };
+        if let Y::Hold(yh) = &y {
+            // On the launcher the vehicle must accelerate along it from rest.
+            let (area_m2, length_m) = veh.aero_shape(Some(0));
+            let ph0 = Phase {
+                burning: Some((&veh.stages[0].engine, 0.0)),
+                area_m2,
+                length_m,
+                transonic: false,
+                launch,
+            };
+            let a0 = F::hold(models, ph0).derivs(0.0, yh)[3];
+            if a0.is_nan() || a0 <= 0.0 {
+                return Err(Error::Flight(format!(
+                    "{}: the vehicle does not lift off: its acceleration along the launcher at                      t = 0 s, altitude {:.3} km, is {a0:.3} m/s² (thrust {:.1} N against a weight                      of {:.1} N); check stage 1's burn time, propellant and Isp",
+                    m.name,
+                    m.altitude_m / 1e3,
+                    veh.stages[0].engine.thrust_n(0.0),
+                    m0 * crate::consts::G0_M_S2
+                )));
+            }
+        }
         let snap = |t: f64, y: &Y| match y {
             Y::Hold(h) => F::snap_hold(w, t, h, launch),
             Y::Free(f) => F::snap_free(w, t, f),
