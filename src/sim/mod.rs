@@ -454,11 +454,73 @@ const EV_MACH_LO: usize = 2;
 const EV_MACH_HI: usize = 3;
 const EV_RAIL: usize = 4;
 
-/// Running maxima of dynamic pressure and Mach, refined on the dense output.
+/// Running maxima of dynamic pressure and Mach (value, time), refined on the dense output.
 #[derive(Clone, Copy, Default)]
 struct Extrema {
     q: (f64, f64),
     mach: (f64, f64),
+}
+
+/// The step holding the largest sample of a quantity in one arc, and the step after it: the
+/// true maximum lies in one of the two, where golden-section search on the dense output finds it.
+struct Peak<const N: usize> {
+    best: (f64, f64),
+    step: Option<Step<N>>,
+    next: Option<Step<N>>,
+    want_next: bool,
+}
+
+impl<const N: usize> Peak<N> {
+    fn new(floor: f64) -> Self {
+        Peak {
+            best: (floor, 0.0),
+            step: None,
+            next: None,
+            want_next: false,
+        }
+    }
+
+    fn observe(&mut self, st: &Step<N>, samples: [(f64, f64); 2]) {
+        let mut updated = false;
+        for (t, v) in samples {
+            if v > self.best.0 {
+                self.best = (v, t);
+                updated = true;
+            }
+        }
+        if updated {
+            self.step = Some(*st);
+            self.next = None;
+            self.want_next = true;
+        } else if self.want_next {
+            self.next = Some(*st);
+            self.want_next = false;
+        }
+    }
+
+    fn refine(&self, f: impl Fn(&Step<N>, f64) -> f64) -> (f64, f64) {
+        let mut best = self.best;
+        for st in [self.step, self.next].into_iter().flatten() {
+            let g = golden_max(&|t| f(&st, t), st.t0, st.t1);
+            if g.0 > best.0 {
+                best = g;
+            }
+        }
+        best
+    }
+}
+
+/// Dynamic pressure (Pa) and Mach number at `t` on a step's dense output.
+fn q_mach<const N: usize>(
+    models: &Models,
+    sn: &dyn Fn(f64, &SVector<f64, N>) -> Snapshot,
+    st: &Step<N>,
+    t: f64,
+) -> (f64, f64) {
+    let s = sn(t, &st.at(t));
+    let a = models.atmosphere.at(s.altitude_m());
+    let v = s.v_relative.norm();
+    (0.5 * a.density_kg_m3 * v * v, v / a.speed_of_sound_m_s)
 }
 
 /// Golden-section maximisation of `f` on [a, b] (f unimodal near its maximum there).
@@ -762,7 +824,7 @@ impl Simulation {
 
             // Observer: samples and extrema.
             macro_rules! observer {
-                ($snapfn:expr) => {
+                ($snapfn:expr, $peak_q:ident, $peak_m:ident) => {
                     |st: &Step<_>| {
                         let s1 = $snapfn(st.t1, &st.y1);
                         last_alt = s1.altitude_m();
@@ -776,42 +838,35 @@ impl Simulation {
                             }
                         }
                         if track {
-                            let qm = |t: f64| {
-                                let s = $snapfn(t, &st.at(t));
-                                let a = models.atmosphere.at(s.altitude_m());
-                                let v = s.v_relative.norm();
-                                (0.5 * a.density_kg_m3 * v * v, v / a.speed_of_sound_m_s)
-                            };
-                            let (q1, m1) = qm(st.t1);
-                            let (qmid, mmid) = qm(0.5 * (st.t0 + st.t1));
-                            if q1.max(qmid) > ext.q.0 {
-                                let (q, tq) = golden_max(&|t| qm(t).0, st.t0, st.t1);
-                                ext.q = if q >= q1.max(qmid) {
-                                    (q, tq)
-                                } else if q1 > qmid {
-                                    (q1, st.t1)
-                                } else {
-                                    (qmid, 0.5 * (st.t0 + st.t1))
-                                };
-                            }
-                            if m1.max(mmid) > ext.mach.0 {
-                                let (mm, tm) = golden_max(&|t| qm(t).1, st.t0, st.t1);
-                                ext.mach = if mm >= m1.max(mmid) {
-                                    (mm, tm)
-                                } else if m1 > mmid {
-                                    (m1, st.t1)
-                                } else {
-                                    (mmid, 0.5 * (st.t0 + st.t1))
-                                };
-                            }
+                            let t_mid = 0.5 * (st.t0 + st.t1);
+                            let (q1, m1) = q_mach(models, &$snapfn, st, st.t1);
+                            let (qm, mm) = q_mach(models, &$snapfn, st, t_mid);
+                            $peak_q.observe(st, [(st.t1, q1), (t_mid, qm)]);
+                            $peak_m.observe(st, [(st.t1, m1), (t_mid, mm)]);
                         }
                     }
                 };
             }
-
+            // After an arc: refine its peaks on the dense output and merge them.
+            macro_rules! refine {
+                ($snapfn:expr, $peak_q:ident, $peak_m:ident) => {
+                    if track {
+                        let q = $peak_q.refine(|st, t| q_mach(models, &$snapfn, st, t).0);
+                        let mm = $peak_m.refine(|st, t| q_mach(models, &$snapfn, st, t).1);
+                        if q.0 > ext.q.0 {
+                            ext.q = q;
+                        }
+                        if mm.0 > ext.mach.0 {
+                            ext.mach = mm;
+                        }
+                    }
+                };
+            }
             let (stop, t_new) = match y {
                 Y::Hold(yh) => {
                     let sys = F::hold(models, ph);
+                    let mut peak_q = Peak::<NH>::new(ext.q.0);
+                    let mut peak_m = Peak::<NH>::new(ext.mach.0);
                     let sn = |t: f64, y: &SVector<f64, NH>| F::snap_hold(w, t, y, launch);
                     let g_imp = |_t: f64, y: &SVector<f64, NH>| F::radius_hold(y) - R_EARTH_M;
                     let g_apo = |t: f64, y: &SVector<f64, NH>| {
@@ -859,15 +914,18 @@ impl Simulation {
                         &set,
                         &evs,
                         &mut stats,
-                        observer!(sn),
+                        observer!(sn, peak_q, peak_m),
                     )
                     .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
+                    refine!(sn, peak_q, peak_m);
                     h_guess = Some(out.h_last);
                     y = Y::Hold(out.y);
                     (out.stop, out.t)
                 }
                 Y::Free(yf) => {
                     let sys = F::free(models, ph);
+                    let mut peak_q = Peak::<NF>::new(ext.q.0);
+                    let mut peak_m = Peak::<NF>::new(ext.mach.0);
                     let sn = |t: f64, y: &SVector<f64, NF>| F::snap_free(w, t, y);
                     let g_imp = |_t: f64, y: &SVector<f64, NF>| F::radius_free(y) - R_EARTH_M;
                     let g_apo = |t: f64, y: &SVector<f64, NF>| {
@@ -909,9 +967,10 @@ impl Simulation {
                         &set,
                         &evs,
                         &mut stats,
-                        observer!(sn),
+                        observer!(sn, peak_q, peak_m),
                     )
                     .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
+                    refine!(sn, peak_q, peak_m);
                     h_guess = Some(out.h_last);
                     y = Y::Free(out.y);
                     (out.stop, out.t)
