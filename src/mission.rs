@@ -118,16 +118,18 @@ pub enum AtmosphereKind {
     Thesis,
     /// U.S. Standard Atmosphere 1976 (0–86 km; thesis layers above).
     Ussa76,
+    /// No air (for analytic checks).
+    Vacuum,
 }
 
 /// `[environment]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentFile {
-    /// `thesis` (default) or `ussa76`.
+    /// `thesis` (default), `ussa76` or `vacuum`.
     #[serde(default)]
     pub atmosphere: AtmosphereKind,
-    /// `point-mass`, `j2` or `j2-j4` (default).
+    /// `none`, `point-mass`, `j2` or `j2-j4` (default).
     #[serde(default = "default_gravity")]
     pub gravity: GravityKind,
     /// J2 override.
@@ -675,6 +677,7 @@ impl Mission {
         match self.atmosphere {
             AtmosphereKind::Thesis => AtmosphereModel::thesis(),
             AtmosphereKind::Ussa76 => AtmosphereModel::ussa76(),
+            AtmosphereKind::Vacuum => AtmosphereModel::Vacuum,
         }
     }
 }

@@ -465,7 +465,15 @@ pub enum AtmosphereModel {
     Thesis(ThesisAtmosphere),
     /// U.S. Standard Atmosphere 1976, 0–86 km, thesis layers above.
     Ussa76(Ussa76),
+    /// No air at all (zero pressure and density, so zero drag): for analytic checks. The
+    /// temperature and gas constant of sea level are kept so that Mach numbers stay finite.
+    Vacuum,
 }
+
+/// Sea-level temperature kept by [`AtmosphereModel::Vacuum`], K (USSA-76 T0).
+const VACUUM_NOMINAL_TEMPERATURE_K: f64 = 288.15;
+/// Gas constant kept by [`AtmosphereModel::Vacuum`], J/(kg·K) (thesis table 4.9, layer 1).
+const VACUUM_NOMINAL_GAS_CONSTANT_J_KG_K: f64 = 287.0;
 
 impl AtmosphereModel {
     /// The thesis's 21-layer model ([`ThesisAtmosphere`]); precomputes the base pressures once.
@@ -487,6 +495,17 @@ impl AtmosphereModel {
         match self {
             Self::Thesis(model) => model.at(altitude_m),
             Self::Ussa76(model) => model.at(altitude_m),
+            Self::Vacuum => AtmState {
+                temperature_k: VACUUM_NOMINAL_TEMPERATURE_K,
+                pressure_pa: 0.0,
+                density_kg_m3: 0.0,
+                speed_of_sound_m_s: (GAMMA_AIR
+                    * VACUUM_NOMINAL_GAS_CONSTANT_J_KG_K
+                    * VACUUM_NOMINAL_TEMPERATURE_K)
+                    .sqrt(),
+                gas_constant_j_kg_k: VACUUM_NOMINAL_GAS_CONSTANT_J_KG_K,
+                molar_mass_kg_mol: R_UNIVERSAL_J_MOL_K / VACUUM_NOMINAL_GAS_CONSTANT_J_KG_K,
+            },
         }
     }
 }

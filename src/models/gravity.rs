@@ -11,6 +11,8 @@ use nalgebra::Vector3;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GravityKind {
+    /// No gravity at all (for analytic checks).
+    None,
     /// μ/r² only.
     PointMass,
     /// μ and J2.
@@ -44,12 +46,16 @@ impl Gravity {
     /// (J2, J3, J4) for the terms the kind keeps.
     pub fn new(kind: GravityKind, j: [f64; 3]) -> Self {
         let j = match kind {
-            GravityKind::PointMass => [0.0; 3],
+            GravityKind::None | GravityKind::PointMass => [0.0; 3],
             GravityKind::J2 => [j[0], 0.0, 0.0],
             GravityKind::J2J4 => j,
         };
         Gravity {
-            mu_m3_s2: MU_EARTH_M3_S2,
+            mu_m3_s2: if kind == GravityKind::None {
+                0.0
+            } else {
+                MU_EARTH_M3_S2
+            },
             radius_m: R_EARTH_M,
             j,
         }
