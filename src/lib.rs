@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod consts;
+pub mod design;
 pub mod error;
 pub mod models;
 
