@@ -12,9 +12,14 @@
 //!   propellant mass (figure 5.9), with 1-D searches on the latter.
 
 pub mod deltav;
+pub mod mass;
 pub mod staging;
 
 pub use deltav::{delta_v, DeltaVBudget, StageDeltaV};
+pub use mass::{
+    Alloy, DesignData, LiquidStage, MassBreakdown, MassModel, MassOptions, MassWarning,
+    PropellantPair,
+};
 pub use staging::{StagingOptimum, StagingProblem};
 
 use serde::{Deserialize, Serialize};
