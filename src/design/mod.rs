@@ -13,7 +13,9 @@
 
 pub mod deltav;
 pub mod mass;
+mod solve;
 pub mod staging;
+pub mod sweep;
 
 pub use deltav::{delta_v, DeltaVBudget, StageDeltaV};
 pub use mass::{
