@@ -14,6 +14,7 @@
 
 pub mod cli;
 pub mod consts;
+pub mod design;
 pub mod error;
 pub mod integrate;
 pub mod mission;
