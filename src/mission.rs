@@ -672,6 +672,21 @@ impl Mission {
         })
     }
 
+    /// The stages as the design tools see them (propellant, structure, Isp), bottom first.
+    pub fn design_stages(&self) -> Vec<crate::design::RocketStage> {
+        self.vehicle
+            .stages
+            .iter()
+            .map(|s| {
+                crate::design::RocketStage::new(
+                    s.propellant_mass_kg,
+                    s.structural_mass_kg,
+                    s.engine.isp_s,
+                )
+            })
+            .collect()
+    }
+
     /// The atmosphere model object for this mission.
     pub fn atmosphere_model(&self) -> AtmosphereModel {
         match self.atmosphere {

@@ -346,7 +346,10 @@ fn numerical_failure_is_an_error_with_time_altitude_and_phase() {
     let e = Simulation::new(m).fly(&FlyOptions::default()).unwrap_err();
     let s = e.to_string();
     assert_eq!(e.exit_code(), 1);
-    assert!(s.contains("step size fell below") && s.contains("altitude") && s.contains("stage 1 burn"), "{s}");
+    assert!(
+        s.contains("step size fell below") && s.contains("altitude") && s.contains("stage 1 burn"),
+        "{s}"
+    );
 }
 
 #[test]
@@ -355,7 +358,11 @@ fn every_atmosphere_and_gravity_choice_flies() {
     // reaches orbit; the perigee moves by less than 10 km between gravity models, since J2
     // changes the ascent's gravity by ~0.1 % (1.5 J2 ≈ 1.6e-3 of g).
     let base = std::fs::read_to_string(mission_path("vsb30-3.toml")).unwrap();
-    let nominal = fly(Mission::parse(&base, None).unwrap(), Formulation::Cartesian, Until::Burnout);
+    let nominal = fly(
+        Mission::parse(&base, None).unwrap(),
+        Formulation::Cartesian,
+        Until::Burnout,
+    );
     for (from, to) in [
         ("atmosphere = \"thesis\"", "atmosphere = \"ussa76\""),
         ("gravity = \"j2-j4\"", "gravity = \"point-mass\""),
@@ -363,7 +370,11 @@ fn every_atmosphere_and_gravity_choice_flies() {
     ] {
         let text = base.replacen(from, to, 1);
         assert_ne!(text, base);
-        let f = fly(Mission::parse(&text, None).unwrap(), Formulation::Cartesian, Until::Burnout);
+        let f = fly(
+            Mission::parse(&text, None).unwrap(),
+            Formulation::Cartesian,
+            Until::Burnout,
+        );
         let d = (f.elements.perigee_altitude_m() - nominal.elements.perigee_altitude_m()).abs();
         assert!(d < 10e3, "{to}: perigee moved {d} m");
         assert!(f.budget.closure_error_m_s().abs() < 1e-3);

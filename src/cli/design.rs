@@ -24,21 +24,35 @@ use crate::{Error, Result};
 // Arguments
 // ------------------------------------------------------------------------------------------
 
-/// `vsb staging`: the mass split that maximises total ΔV at fixed lift-off mass.
+/// `vsb staging`: the mass split that maximises total ΔV at fixed lift-off mass, from flags or
+/// from a mission file's stages (σ, Isp and lift-off mass taken from it).
 #[derive(Debug, Clone, Args)]
 pub struct StagingArgs {
+    /// A mission file whose stages (σ, Isp), payload and lift-off mass to use instead of flags.
+    #[arg(value_name = "MISSION", conflicts_with_all = ["liftoff_mass_kg", "payload_kg", "isp_s", "sigma"])]
+    pub mission: Option<PathBuf>,
     /// Lift-off mass of the whole vehicle, kg.
-    #[arg(long, value_name = "KG", allow_negative_numbers = true)]
-    pub liftoff_mass_kg: f64,
+    #[arg(
+        long,
+        value_name = "KG",
+        allow_negative_numbers = true,
+        required_unless_present = "mission"
+    )]
+    pub liftoff_mass_kg: Option<f64>,
     /// Payload carried by the last stage, kg.
-    #[arg(long, value_name = "KG", allow_negative_numbers = true)]
-    pub payload_kg: f64,
+    #[arg(
+        long,
+        value_name = "KG",
+        allow_negative_numbers = true,
+        required_unless_present = "mission"
+    )]
+    pub payload_kg: Option<f64>,
     /// Specific impulse of each stage, s, bottom stage first, comma-separated.
     #[arg(
         long,
         value_name = "S,..",
         value_delimiter = ',',
-        required = true,
+        required_unless_present = "mission",
         allow_negative_numbers = true
     )]
     pub isp_s: Vec<f64>,
@@ -47,7 +61,7 @@ pub struct StagingArgs {
         long,
         value_name = "SIGMA,..",
         value_delimiter = ',',
-        required = true,
+        required_unless_present = "mission",
         allow_negative_numbers = true
     )]
     pub sigma: Vec<f64>,
@@ -269,6 +283,10 @@ impl LowerStageArgs {
 /// Isp 325 s carrying 4 kg, 360 to 2000 kg in 40 kg steps, target 9.5 km/s).
 #[derive(Debug, Clone, Args)]
 pub struct ThirdStageArgs {
+    /// A mission file whose stages are the fixed lower stages (its payload is replaced by the
+    /// new upper stage), e.g. `missions/vsb30.toml`; overrides the `--lower-*` flags.
+    #[arg(long, value_name = "MISSION")]
+    pub mission: Option<PathBuf>,
     /// The fixed lower stages.
     #[command(flatten)]
     pub lower: LowerStageArgs,
@@ -451,14 +469,20 @@ pub fn print_deltav(stages: &[RocketStage], payload_kg: f64, json: bool) -> Resu
 // vsb staging
 // ------------------------------------------------------------------------------------------
 
-/// `vsb staging` with its inputs from flags.
+/// `vsb staging` with its inputs from flags or a mission file.
 pub fn run_staging(args: &StagingArgs) -> Result<()> {
-    let problem = StagingProblem::new(
-        args.liftoff_mass_kg,
-        args.payload_kg,
-        &args.sigma,
-        &args.isp_s,
-    )?;
+    let problem = match &args.mission {
+        Some(path) => {
+            let m = crate::Mission::load(path)?;
+            StagingProblem::from_stages(&m.design_stages(), m.vehicle.payload.mass_kg)?
+        }
+        None => StagingProblem::new(
+            args.liftoff_mass_kg.unwrap_or(f64::NAN),
+            args.payload_kg.unwrap_or(f64::NAN),
+            &args.sigma,
+            &args.isp_s,
+        )?,
+    };
     print_staging(&problem, args.json, args.mission_blocks)
 }
 
@@ -633,7 +657,13 @@ fn mass_table(data: &DesignData, m: &MassBreakdown) -> String {
 pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     match &args.study {
         SweepCommand::StructuralMass(a) => run_structural_mass(a),
-        SweepCommand::ThirdStage(a) => run_third_stage(&a.lower.stages()?, a),
+        SweepCommand::ThirdStage(a) => {
+            let lower = match &a.mission {
+                Some(path) => crate::Mission::load(path)?.design_stages(),
+                None => a.lower.stages()?,
+            };
+            run_third_stage(&lower, a)
+        }
     }
 }
 

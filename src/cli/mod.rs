@@ -1,5 +1,7 @@
 //! The `vsb` command line: thin argument parsing over the library; all work in [`run`].
 
+pub mod design;
+
 use crate::error::{Error, Result};
 use crate::report::{self, RunJson};
 use crate::sim::{FlyOptions, Formulation, Simulation, Until};
@@ -25,6 +27,24 @@ pub enum Command {
     Run(RunArgs),
     /// Validate a mission file without flying it.
     Check(CheckArgs),
+    /// Ideal ΔV budget of a mission's stages (Tsiolkovsky, eqs 4.1–4.7).
+    Deltav(DeltavArgs),
+    /// ΔV-optimal mass split at fixed lift-off mass (Lagrange closed form).
+    Staging(design::StagingArgs),
+    /// Pressure-fed liquid stage mass breakdown (table 5.4).
+    Mass(design::MassArgs),
+    /// Design sweeps: structural mass vs thrust (figure 5.8), ΔV vs third-stage mass (5.9).
+    Sweep(design::SweepArgs),
+}
+
+/// `vsb deltav`.
+#[derive(Debug, clap::Args)]
+pub struct DeltavArgs {
+    /// Mission file (TOML).
+    pub mission: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Equations of motion to integrate.
@@ -178,6 +198,15 @@ pub fn run(cli: Cli) -> Result<String> {
     match cli.command {
         Command::Run(a) => run_flight(&a),
         Command::Check(a) => check(&a),
+        // The design commands print their own output (tables, JSON, CSV).
+        Command::Deltav(a) => {
+            let m = Mission::load(&a.mission)?;
+            design::print_deltav(&m.design_stages(), m.vehicle.payload.mass_kg, a.json)?;
+            Ok(String::new())
+        }
+        Command::Staging(a) => design::run_staging(&a).map(|()| String::new()),
+        Command::Mass(a) => design::run_mass(&a).map(|()| String::new()),
+        Command::Sweep(a) => design::run_sweep(&a).map(|()| String::new()),
     }
 }
 
