@@ -262,6 +262,30 @@ pub struct StageFile {
     pub diameter_m: f64,
     /// Drag reference area override, m² (default π d²/4).
     pub reference_area_m2: Option<f64>,
+    /// A pressure-fed liquid stage whose structural mass and burn time come from the mass
+    /// model (`vsb mass`), instead of the mass and burn-time keys.
+    pub liquid: Option<LiquidFile>,
+}
+
+/// `[stage.liquid]`: the inputs of `vsb mass` (thesis table 5.4).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiquidFile {
+    /// Propellant pair key (`n2o4-mmh`, `lox-rp1`, or one from `data_file`).
+    pub propellant: String,
+    /// Usable propellant, kg.
+    pub propellant_mass_kg: f64,
+    /// Vacuum thrust, N (constant; burn time = Isp g0 m_p / T).
+    pub thrust_n: f64,
+    /// `consistent` (default) or `thesis` (table 5.4 as printed).
+    #[serde(default)]
+    pub model: Option<String>,
+    /// Propellant tank alloy key (consistent model).
+    #[serde(default)]
+    pub tank_alloy: Option<String>,
+    /// Extra design data (propellants, alloys), TOML, relative to the mission file.
+    #[serde(default)]
+    pub data_file: Option<PathBuf>,
 }
 
 /// `thrust_curve = { time_s = [...], thrust_n = [...] }`.
@@ -327,6 +351,8 @@ pub struct Mission {
     pub orbit_threshold_m: f64,
     /// Earth rotation rate, rad/s (0 when `earth_rotation = false`).
     pub earth_rotation_rad_s: f64,
+    /// Things the user must know that are not errors (mass-model validity warnings).
+    pub warnings: Vec<String>,
 }
 
 impl Mission {
@@ -539,11 +565,44 @@ impl Mission {
                 .push("the stage list is empty: give at least one [[stage]] block".into());
         }
         let n = f.stages.len();
+        let mut warnings: Vec<String> = Vec::new();
         let mut stages_rev: Vec<Stage> = Vec::with_capacity(n);
         let mut above = f.payload.mass_kg;
         for (k, s) in f.stages.iter().enumerate().rev() {
             let p = format!("stage {}", k + 1);
             let key = |name: &str| format!("{p}: {name}");
+            let liquid = match &s.liquid {
+                Some(l) => {
+                    let given: Vec<&str> = [
+                        ("propellant_mass_kg", s.propellant_mass_kg.is_some()),
+                        ("structural_mass_kg", s.structural_mass_kg.is_some()),
+                        ("initial_mass_kg", s.initial_mass_kg.is_some()),
+                        ("structural_ratio", s.structural_ratio.is_some()),
+                        ("burn_time_s", s.burn_time_s.is_some()),
+                        ("thrust_curve", s.thrust_curve.is_some()),
+                    ]
+                    .into_iter()
+                    .filter_map(|(k, g)| g.then_some(k))
+                    .collect();
+                    if !given.is_empty() {
+                        v.errors.push(format!(
+                            "{p}: a [stage.liquid] stage takes its masses and burn time from the mass model: remove {}",
+                            given.join(", ")
+                        ));
+                    }
+                    match liquid_stage(l, above, s.isp_s, path, &p) {
+                        Ok(mut b) => {
+                            warnings.append(&mut b.warnings);
+                            Some(b)
+                        }
+                        Err(e) => {
+                            v.errors.push(e);
+                            None
+                        }
+                    }
+                }
+                None => None,
+            };
             let (mp, ms) = match (
                 s.propellant_mass_kg,
                 s.structural_mass_kg,
@@ -555,6 +614,10 @@ impl Mission {
                     v.positive(&key("structural_mass_kg"), ms);
                     (mp, ms)
                 }
+                _ if s.liquid.is_some() => match &liquid {
+                    Some(b) => (b.propellant_kg, b.structural_kg),
+                    None => (1.0, 1.0),
+                },
                 (None, None, Some(m0), Some(sigma)) => {
                     v.open(&key("structural_ratio"), sigma, 0.0, 1.0);
                     let gross = m0 - above;
@@ -574,6 +637,10 @@ impl Mission {
             };
             v.range(&key("isp_s"), s.isp_s, 1.0, 1000.0);
             let engine = match (&s.burn_time_s, &s.thrust_curve) {
+                _ if s.liquid.is_some() => match &liquid {
+                    Some(b) => Engine::constant(s.isp_s, mp, b.burn_time_s),
+                    None => Engine::constant(s.isp_s, mp, 1.0),
+                },
                 (Some(tb), None) => {
                     v.positive(&key("burn_time_s"), *tb);
                     Engine::constant(s.isp_s, mp, *tb)
@@ -664,6 +731,7 @@ impl Mission {
             integrator,
             vehicle,
             orbit_threshold_m: orbit_threshold_km * 1e3,
+            warnings,
             earth_rotation_rad_s: if e.earth_rotation {
                 crate::consts::OMEGA_EARTH_RAD_S
             } else {
@@ -695,6 +763,67 @@ impl Mission {
             AtmosphereKind::Vacuum => AtmosphereModel::Vacuum,
         }
     }
+}
+
+/// A `[stage.liquid]` stage as the mass model sizes it.
+struct SizedLiquid {
+    propellant_kg: f64,
+    structural_kg: f64,
+    burn_time_s: f64,
+    warnings: Vec<String>,
+}
+
+/// Propellant, structural mass and burn time of a `[stage.liquid]` stage carrying `above_kg`,
+/// with the mass model's warnings; errors as text for the file's error list.
+fn liquid_stage(
+    l: &LiquidFile,
+    above_kg: f64,
+    isp_s: f64,
+    path: Option<&Path>,
+    stage: &str,
+) -> std::result::Result<SizedLiquid, String> {
+    use crate::design::mass::{estimate, DesignData, LiquidStage, MassModel, MassOptions};
+    let model = match l.model.as_deref() {
+        None | Some("consistent") => MassModel::Consistent,
+        Some("thesis") => MassModel::Thesis,
+        Some(other) => {
+            return Err(format!(
+                "{stage}: liquid.model must be \"consistent\" or \"thesis\" (got {other:?})"
+            ))
+        }
+    };
+    let data_path = l
+        .data_file
+        .as_ref()
+        .map(|d| match path.and_then(Path::parent) {
+            Some(dir) if d.is_relative() => dir.join(d),
+            _ => d.clone(),
+        });
+    let data =
+        DesignData::load(data_path.as_deref()).map_err(|e| format!("{stage}: liquid: {e}"))?;
+    let b = estimate(
+        &data,
+        &LiquidStage {
+            propellant: l.propellant.clone(),
+            propellant_mass_kg: l.propellant_mass_kg,
+            thrust_n: l.thrust_n,
+            payload_kg: above_kg,
+        },
+        &MassOptions {
+            model,
+            tank_alloy: l.tank_alloy.clone(),
+            ..MassOptions::default()
+        },
+    )
+    .map_err(|e| format!("{stage}: liquid: {e}"))?;
+    let burn_time_s = isp_s * crate::consts::G0_M_S2 * b.propellant_mass_kg / l.thrust_n;
+    let warnings = b.warnings.iter().map(|w| format!("{stage}: {w}")).collect();
+    Ok(SizedLiquid {
+        propellant_kg: b.propellant_mass_kg,
+        structural_kg: b.structural_mass_kg,
+        burn_time_s,
+        warnings,
+    })
 }
 
 /// Collects every range violation so one run reports them all.

@@ -380,3 +380,44 @@ fn every_atmosphere_and_gravity_choice_flies() {
         assert!(f.budget.closure_error_m_s().abs() < 1e-3);
     }
 }
+
+#[test]
+fn xval_thesis_liquid_stage_from_the_mass_model() {
+    // Oracle: thesis table 5.4 — 520 kg of N2O4/MMH at 5 kN carrying 4 kg gives a 60.3282 kg
+    // structure (the thesis prints 4 decimals; 2e-4 kg covers its rounding); burn time
+    // Isp g0 m_p / T = 325 × 9.80665 × 520 / 5000 = 331.4648 s (hand calculation). The
+    // vehicle still reaches orbit with |φ| < 0.1° at burnout (the thesis's aim).
+    let m = load("vsb30-3-mass-model.toml");
+    let s3 = &m.vehicle.stages[2];
+    assert!(
+        (s3.structural_mass_kg - 60.3282).abs() < 2e-4,
+        "{}",
+        s3.structural_mass_kg
+    );
+    assert!((s3.engine.burn_time_s - 331.4648).abs() < 1e-3);
+    assert!(
+        !m.warnings.is_empty(),
+        "the 5 kN engine is outside the fit's reliable range"
+    );
+    let f = fly(m, Formulation::Cartesian, Until::Burnout);
+    assert!(f.elements.perigee_altitude_m() > 150e3);
+    assert!(f.burnout.flight_path_angle_rad().to_degrees().abs() < 0.1);
+}
+
+#[test]
+fn liquid_stage_rejects_conflicting_keys_and_unknown_propellant() {
+    let text = std::fs::read_to_string(mission_path("vsb30-3-mass-model.toml")).unwrap();
+    let both = text.replacen("isp_s = 325.0 ", "burn_time_s = 300.0\nisp_s = 325.0 ", 1);
+    let e = Mission::parse(&both, None).unwrap_err().to_string();
+    assert!(
+        e.contains("stage 3") && e.contains("remove burn_time_s"),
+        "{e}"
+    );
+    let bad = text.replacen(
+        "propellant = \"n2o4-mmh\"",
+        "propellant = \"unobtainium\"",
+        1,
+    );
+    let e = Mission::parse(&bad, None).unwrap_err().to_string();
+    assert!(e.contains("stage 3") && e.contains("unobtainium"), "{e}");
+}

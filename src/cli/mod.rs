@@ -119,8 +119,17 @@ pub fn parse_until(s: &str) -> Result<Until> {
     }
 }
 
+/// Loads a mission and prints its warnings (mass-model validity) on stderr.
+fn load_mission(path: &std::path::Path) -> Result<Mission> {
+    let m = Mission::load(path)?;
+    for w in &m.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(m)
+}
+
 fn run_flight(a: &RunArgs) -> Result<String> {
-    let mut mission = Mission::load(&a.mission)?;
+    let mut mission = load_mission(&a.mission)?;
     if let Some(r) = a.rtol {
         if !(r.is_finite() && (1e-14..=1e-2).contains(&r)) {
             return Err(Error::Invalid(format!(
@@ -169,7 +178,7 @@ fn run_flight(a: &RunArgs) -> Result<String> {
 }
 
 fn check(a: &CheckArgs) -> Result<String> {
-    let m = Mission::load(&a.mission)?;
+    let m = load_mission(&a.mission)?;
     let v = &m.vehicle;
     let mut s = format!(
         "{}: ok — {} stage(s), lift-off mass {:.3} kg, payload {:.3} kg\n",
@@ -200,7 +209,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Check(a) => check(&a),
         // The design commands print their own output (tables, JSON, CSV).
         Command::Deltav(a) => {
-            let m = Mission::load(&a.mission)?;
+            let m = load_mission(&a.mission)?;
             design::print_deltav(&m.design_stages(), m.vehicle.payload.mass_kg, a.json)?;
             Ok(String::new())
         }
