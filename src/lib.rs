@@ -15,12 +15,15 @@
 pub mod cli;
 pub mod consts;
 pub mod design;
+pub mod dispersion;
 pub mod error;
 pub mod integrate;
 pub mod mission;
 pub mod models;
+pub mod montecarlo;
 pub mod orbit;
 pub mod sim;
+pub mod stats;
 pub mod vehicle;
 
 pub mod report;

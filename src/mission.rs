@@ -3,6 +3,7 @@
 //!
 //! Degrees, kilometres and optional defaults are converted here, once.
 
+use crate::dispersion::{Dispersion, Dist, DistFile, Target};
 use crate::error::{Error, Result};
 use crate::integrate::Settings;
 use crate::models::aero::{CdTable, Continuum, Drag, ThesisDrag};
@@ -103,6 +104,51 @@ pub struct LaunchFile {
     /// Initial Earth-relative speed for `speed`, m/s.
     #[serde(default)]
     pub initial_speed_m_s: Option<f64>,
+    /// Monte Carlo dispersions of the launch values.
+    #[serde(default)]
+    pub dispersions: Option<LaunchDispersionsFile>,
+}
+
+/// `[launch.dispersions]`: offsets in each key's unit (see [`crate::dispersion`]).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchDispersionsFile {
+    /// Launch elevation offset, degrees.
+    pub elevation_deg: Option<DistFile>,
+    /// Launch azimuth offset, degrees.
+    pub azimuth_deg: Option<DistFile>,
+    /// Hold time offset, s.
+    pub hold_time_s: Option<DistFile>,
+    /// Rail length offset, m.
+    pub rail_length_m: Option<DistFile>,
+    /// Initial speed offset, m/s.
+    pub initial_speed_m_s: Option<DistFile>,
+}
+
+/// `[stage.dispersions]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageDispersionsFile {
+    /// Thrust scale offset (added to 1), propellant fixed: burn time ÷ scale.
+    pub thrust_scale: Option<DistFile>,
+    /// Isp offset, s (total impulse scales).
+    pub isp_s: Option<DistFile>,
+    /// Propellant mass offset, kg (burn time fixed).
+    pub propellant_mass_kg: Option<DistFile>,
+    /// Structural mass offset, kg.
+    pub structural_mass_kg: Option<DistFile>,
+    /// Ignition delay offset, s.
+    pub ignition_delay_s: Option<DistFile>,
+    /// Separation delay offset, s.
+    pub separation_delay_s: Option<DistFile>,
+}
+
+/// `[aerodynamics.dispersions]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroDispersionsFile {
+    /// Cd scale offset (added to 1).
+    pub cd_scale: Option<DistFile>,
 }
 
 fn default_departure() -> DepartureKind {
@@ -193,6 +239,9 @@ pub struct AeroFile {
     pub bridge_offset: Option<f64>,
     /// A continuum Cd(Mach) table replacing the band.
     pub cd_table: Option<CdTableFile>,
+    /// Monte Carlo dispersions.
+    #[serde(default)]
+    pub dispersions: Option<AeroDispersionsFile>,
 }
 
 /// `cd_table = { mach = [...], cd = [...] }`.
@@ -265,6 +314,9 @@ pub struct StageFile {
     /// A pressure-fed liquid stage whose structural mass and burn time come from the mass
     /// model (`vsb mass`), instead of the mass and burn-time keys.
     pub liquid: Option<LiquidFile>,
+    /// Monte Carlo dispersions of this stage.
+    #[serde(default)]
+    pub dispersions: Option<StageDispersionsFile>,
 }
 
 /// `[stage.liquid]`: the inputs of `vsb mass` (thesis table 5.4).
@@ -353,6 +405,8 @@ pub struct Mission {
     pub earth_rotation_rad_s: f64,
     /// Things the user must know that are not errors (mass-model validity warnings).
     pub warnings: Vec<String>,
+    /// Monte Carlo dispersions, in a fixed order (launch, stages bottom first, aerodynamics).
+    pub dispersions: Vec<Dispersion>,
 }
 
 impl Mission {
@@ -702,6 +756,7 @@ impl Mission {
             });
         }
         stages_rev.reverse();
+        let dispersions = dispersions_of(&f, &mut v.errors);
         if !v.errors.is_empty() {
             return Err(err(v.errors.join("; ")));
         }
@@ -732,6 +787,7 @@ impl Mission {
             vehicle,
             orbit_threshold_m: orbit_threshold_km * 1e3,
             warnings,
+            dispersions,
             earth_rotation_rad_s: if e.earth_rotation {
                 crate::consts::OMEGA_EARTH_RAD_S
             } else {
@@ -763,6 +819,132 @@ impl Mission {
             AtmosphereKind::Vacuum => AtmosphereModel::Vacuum,
         }
     }
+}
+
+/// The validated dispersions of a file, in a fixed order; errors go to `errors`.
+fn dispersions_of(f: &MissionFile, errors: &mut Vec<String>) -> Vec<Dispersion> {
+    let mut out = Vec::new();
+    fn add(
+        out: &mut Vec<Dispersion>,
+        errors: &mut Vec<String>,
+        key: String,
+        column: String,
+        target: Target,
+        d: &Option<DistFile>,
+    ) {
+        if let Some(d) = d {
+            match Dist::from_file(&key, d) {
+                Ok(dist) => out.push(Dispersion {
+                    name: column,
+                    target,
+                    dist,
+                }),
+                Err(e) => errors.push(e),
+            }
+        }
+    }
+    if let Some(l) = &f.launch.dispersions {
+        let kind = f.launch.departure;
+        for (k, t, d, needs) in [
+            ("elevation_deg", Target::Elevation, &l.elevation_deg, None),
+            ("azimuth_deg", Target::Azimuth, &l.azimuth_deg, None),
+            (
+                "hold_time_s",
+                Target::HoldTime,
+                &l.hold_time_s,
+                Some(DepartureKind::Hold),
+            ),
+            (
+                "rail_length_m",
+                Target::RailLength,
+                &l.rail_length_m,
+                Some(DepartureKind::Rail),
+            ),
+            (
+                "initial_speed_m_s",
+                Target::InitialSpeed,
+                &l.initial_speed_m_s,
+                Some(DepartureKind::Speed),
+            ),
+        ] {
+            if let (Some(_), Some(need)) = (d, needs) {
+                if need != kind {
+                    errors.push(format!(
+                        "launch.dispersions.{k} applies only to departure = \"{}\"",
+                        format!("{need:?}").to_lowercase()
+                    ));
+                    continue;
+                }
+            }
+            add(
+                &mut out,
+                errors,
+                format!("launch.dispersions.{k}"),
+                format!("launch_{k}"),
+                t,
+                d,
+            );
+        }
+    }
+    for (i, s) in f.stages.iter().enumerate() {
+        let Some(sd) = &s.dispersions else { continue };
+        if i == 0 && sd.ignition_delay_s.is_some() {
+            errors.push(
+                "stage 1: dispersions.ignition_delay_s: the first stage ignites at liftoff".into(),
+            );
+        }
+        if i + 1 == f.stages.len() && sd.separation_delay_s.is_some() {
+            errors.push(format!(
+                "stage {}: dispersions.separation_delay_s: the last stage separates with the payload",
+                i + 1
+            ));
+        }
+        let n = i + 1;
+        for (k, t, d) in [
+            ("thrust_scale", Target::ThrustScale(i), &sd.thrust_scale),
+            ("isp_s", Target::Isp(i), &sd.isp_s),
+            (
+                "propellant_mass_kg",
+                Target::PropellantMass(i),
+                &sd.propellant_mass_kg,
+            ),
+            (
+                "structural_mass_kg",
+                Target::StructuralMass(i),
+                &sd.structural_mass_kg,
+            ),
+            (
+                "ignition_delay_s",
+                Target::IgnitionDelay(i),
+                &sd.ignition_delay_s,
+            ),
+            (
+                "separation_delay_s",
+                Target::SeparationDelay(i),
+                &sd.separation_delay_s,
+            ),
+        ] {
+            add(
+                &mut out,
+                errors,
+                format!("stage {n}: dispersions.{k}"),
+                format!("stage{n}_{k}"),
+                t,
+                d,
+            );
+        }
+    }
+    if let Some(a) = &f.aerodynamics.dispersions {
+        add(
+            &mut out,
+            errors,
+            "aerodynamics.dispersions.cd_scale".into(),
+            "aero_cd_scale".into(),
+            Target::CdScale,
+            &a.cd_scale,
+        );
+    }
+    out
 }
 
 /// A `[stage.liquid]` stage as the mass model sizes it.

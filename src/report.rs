@@ -472,3 +472,64 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     }
     Ok(())
 }
+
+/// The readable Monte Carlo summary.
+pub fn montecarlo_text(shown: &str, m: &Mission, s: &crate::montecarlo::McSummary) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "{} — Monte Carlo ({shown})", s.mission);
+    let _ = writeln!(
+        o,
+        "runs {}, seed {}, threads {}, failed {}, wall time {:.3} s",
+        s.runs, s.seed, s.threads, s.failed_runs, s.wall_time_s
+    );
+    if m.dispersions.is_empty() {
+        let _ = writeln!(
+            o,
+            "no dispersions declared in the mission: every run equals the nominal"
+        );
+    } else {
+        let _ = writeln!(o, "dispersed: {}", s.dispersions.join(", "));
+    }
+    let _ = writeln!(
+        o,
+        "orbit (osculating perigee at last burnout ≥ {:.1} km): {:.4} of runs, 95 % CI [{:.4}, {:.4}]\n",
+        s.min_perigee_km_for_orbit, s.orbit_fraction, s.orbit_fraction_ci95[0], s.orbit_fraction_ci95[1]
+    );
+    let _ = writeln!(
+        o,
+        "{:<34} {:>11} {:>10} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11} {:>11}",
+        "quantity", "mean", "std", "min", "p01", "p05", "p50", "p95", "p99", "max"
+    );
+    for (name, q) in [
+        ("perigee altitude [km]", &s.perigee_altitude_km),
+        ("apogee altitude [km]", &s.apogee_altitude_km),
+        (
+            "burnout speed, inertial [m/s]",
+            &s.burnout_speed_inertial_m_s,
+        ),
+        (
+            "burnout flight-path angle [°]",
+            &s.burnout_flight_path_angle_deg,
+        ),
+    ] {
+        match q {
+            Some(q) => {
+                let _ = writeln!(
+                    o,
+                    "{name:<34} {:>11.3} {:>10.3} {:>11.3} {:>11.3} {:>11.3} {:>11.3} {:>11.3} {:>11.3} {:>11.3}",
+                    q.mean, q.std, q.min, q.p01, q.p05, q.p50, q.p95, q.p99, q.max
+                );
+            }
+            None => {
+                let _ = writeln!(o, "{name:<34} (no successful run)");
+            }
+        }
+    }
+    if !s.failure_reasons.is_empty() {
+        let _ = writeln!(o, "\nfailures by reason:");
+        for (r, n) in &s.failure_reasons {
+            let _ = writeln!(o, "  {n:>7}  {r}");
+        }
+    }
+    o
+}

@@ -325,7 +325,7 @@ fn cli_flight_failure_names_time_altitude_and_exits_1() {
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(
-        e.contains("before the last stage's burnout") && e.contains("Impact"),
+        e.contains("before the last stage's burnout") && e.contains("impact"),
         "{e}"
     );
     assert!(o.stdout.is_empty());

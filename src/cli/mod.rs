@@ -35,6 +35,46 @@ pub enum Command {
     Mass(design::MassArgs),
     /// Design sweeps: structural mass vs thrust (figure 5.8), ΔV vs third-stage mass (5.9).
     Sweep(design::SweepArgs),
+    /// Fly thousands of dispersed copies of a mission in parallel (default: embedded VSB-30-3).
+    Montecarlo(MonteCarloArgs),
+}
+
+/// The default Monte Carlo mission, compiled in so `vsb montecarlo` works from any directory:
+/// the same file as `missions/vsb30-3.toml`.
+pub const EMBEDDED_MISSION: &str = include_str!("../../missions/vsb30-3.toml");
+/// How the embedded mission is named in reports.
+pub const EMBEDDED_MISSION_NAME: &str = "missions/vsb30-3.toml (embedded)";
+
+/// `vsb montecarlo`.
+#[derive(Debug, clap::Args)]
+pub struct MonteCarloArgs {
+    /// Mission file (default: the embedded VSB-30-3, identical to missions/vsb30-3.toml).
+    #[arg(value_name = "MISSION")]
+    pub mission_file: Option<PathBuf>,
+    /// Mission file (same as the positional argument).
+    #[arg(long = "mission", value_name = "FILE", conflicts_with = "mission_file")]
+    pub mission: Option<PathBuf>,
+    /// Number of runs.
+    #[arg(short = 'n', long = "runs", default_value_t = 1000, value_name = "N")]
+    pub runs: u64,
+    /// Seed of the batch (run i uses ChaCha8 stream i under it).
+    #[arg(long, default_value_t = crate::montecarlo::DEFAULT_SEED)]
+    pub seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+    /// Replay run I alone: print its dispersed inputs and its full `vsb run` report.
+    #[arg(long, value_name = "I")]
+    pub run: Option<u64>,
+    /// Print one JSON object instead of the readable summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Write one CSV row per run to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Orbit threshold on the osculating perigee altitude, km (default: the mission's, 150).
+    #[arg(long, value_name = "KM", allow_negative_numbers = true)]
+    pub min_perigee_km: Option<f64>,
 }
 
 /// `vsb deltav`.
@@ -202,6 +242,124 @@ fn check(a: &CheckArgs) -> Result<String> {
     Ok(s)
 }
 
+/// Set by Ctrl-C: the batch stops and nothing is written.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn montecarlo(a: &MonteCarloArgs) -> Result<String> {
+    use crate::montecarlo::{dispersed_mission, run_batch, runs_csv, summarize_batch, Batch};
+    use std::io::IsTerminal;
+    let start = std::time::Instant::now();
+    let (mission, shown) = match a.mission.as_ref().or(a.mission_file.as_ref()) {
+        Some(p) => (load_mission(p)?, p.display().to_string()),
+        None => (
+            Mission::parse(
+                EMBEDDED_MISSION,
+                Some(std::path::Path::new(EMBEDDED_MISSION_NAME)),
+            )?,
+            EMBEDDED_MISSION_NAME.to_string(),
+        ),
+    };
+    let min_perigee_km = a.min_perigee_km.unwrap_or(mission.orbit_threshold_m / 1e3);
+    if !min_perigee_km.is_finite() {
+        return Err(Error::Invalid(format!(
+            "--min-perigee-km must be a finite altitude in km (got {min_perigee_km})"
+        )));
+    }
+    if let Some(i) = a.run {
+        // Replay one run with the full report.
+        let (inputs, dm) = dispersed_mission(&mission, a.seed, i)
+            .map_err(|(_, e)| Error::Flight(format!("run {i} (seed {}): {e}", a.seed)))?;
+        let mut head = format!("{shown}: run {i} of seed {}\n", a.seed);
+        if mission.dispersions.is_empty() {
+            head += "no dispersions declared: the run equals the nominal mission\n";
+        }
+        for (d, v) in mission.dispersions.iter().zip(&inputs) {
+            head += &format!(
+                "  {:<32} {v:.9} (nominal {:.9})\n",
+                d.name,
+                d.nominal(&mission)
+            );
+        }
+        let sim = Simulation::new(dm);
+        let flight = sim.fly(&FlyOptions {
+            track_extrema: true,
+            ..FlyOptions::default()
+        })?;
+        let j = RunJson::new(&sim.mission, &flight, Formulation::Cartesian);
+        if a.json {
+            let inputs_obj: serde_json::Map<String, serde_json::Value> = mission
+                .dispersions
+                .iter()
+                .zip(&inputs)
+                .map(|(d, v)| (d.name.clone(), serde_json::json!(v)))
+                .collect();
+            let v =
+                serde_json::json!({ "run": i, "seed": a.seed, "inputs": inputs_obj, "flight": j });
+            return Ok(serde_json::to_string_pretty(&v)
+                .map_err(|e| Error::Invalid(e.to_string()))?
+                + "\n");
+        }
+        return Ok(head + "\n" + &report::text(&sim.mission, &flight, &j));
+    }
+    if a.runs == 0 {
+        return Err(Error::Invalid("-n must be at least 1 run (got 0)".into()));
+    }
+    let threads = match a.threads {
+        Some(0) => {
+            return Err(Error::Invalid(
+                "--threads must be at least 1 (got 0)".into(),
+            ))
+        }
+        Some(t) => t,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let batch = Batch {
+        runs: a.runs,
+        seed: a.seed,
+        threads,
+    };
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+    let show = std::io::stderr().is_terminal();
+    let bar = if show {
+        let b = indicatif::ProgressBar::new(a.runs);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs, {per_sec}, eta {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    // A hidden bar still takes a lock per update: skip it entirely off a terminal.
+    let tick = || {
+        if show {
+            bar.inc(1)
+        }
+    };
+    let records = run_batch(&mission, &batch, &tick, &INTERRUPTED)?;
+    bar.finish_and_clear();
+    let csv = match &a.csv {
+        Some(_) => Some(runs_csv(&mission, &records, min_perigee_km)?),
+        None => None,
+    };
+    let mut summary = summarize_batch(&mission, &batch, &records, min_perigee_km);
+    summary.wall_time_s = start.elapsed().as_secs_f64();
+    if let (Some(path), Some(bytes)) = (&a.csv, csv) {
+        if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+            return Err(Error::Flight("interrupted: no results written".into()));
+        }
+        report::write_atomic(path, &bytes)?;
+    }
+    if a.json {
+        return Ok(serde_json::to_string_pretty(&summary)
+            .map_err(|e| Error::Invalid(e.to_string()))?
+            + "\n");
+    }
+    Ok(crate::report::montecarlo_text(&shown, &mission, &summary))
+}
+
 /// Runs a parsed command, returning what to print on stdout.
 pub fn run(cli: Cli) -> Result<String> {
     match cli.command {
@@ -216,6 +374,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Staging(a) => design::run_staging(&a).map(|()| String::new()),
         Command::Mass(a) => design::run_mass(&a).map(|()| String::new()),
         Command::Sweep(a) => design::run_sweep(&a).map(|()| String::new()),
+        Command::Montecarlo(a) => montecarlo(&a),
     }
 }
 

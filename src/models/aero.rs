@@ -85,6 +85,8 @@ pub struct Drag {
     pub coeffs: ThesisDrag,
     /// Continuum model.
     pub continuum: Continuum,
+    /// Factor on the total Cd (1 nominally; a Monte Carlo dispersion).
+    pub cd_scale: f64,
     sin_bridge: f64,
 }
 
@@ -130,6 +132,7 @@ impl Drag {
         Drag {
             coeffs,
             continuum,
+            cd_scale: 1.0,
             sin_bridge: coeffs.bridge_angle_deg.to_radians().sin(),
         }
     }
@@ -166,9 +169,14 @@ impl Drag {
         }
     }
 
-    /// Total Cd with the Knudsen bridge (eqs 4.47–4.51).
+    /// Total Cd with the Knudsen bridge (eqs 4.47–4.51), times `cd_scale`.
     #[inline]
     pub fn cd(&self, f: &Flow, transonic: bool) -> f64 {
+        self.cd_scale * self.cd_unscaled(f, transonic)
+    }
+
+    #[inline]
+    fn cd_unscaled(&self, f: &Flow, transonic: bool) -> f64 {
         let c = &self.coeffs;
         let cdc = self.cd_continuum(f.mach, transonic);
         if f.knudsen < c.knudsen_continuum_max {

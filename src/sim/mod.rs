@@ -655,7 +655,9 @@ impl Simulation {
             let a0 = F::hold(models, ph0).derivs(0.0, yh)[3];
             if a0.is_nan() || a0 <= 0.0 {
                 return Err(Error::Flight(format!(
-                    "{}: the vehicle does not lift off: its acceleration along the launcher at                      t = 0 s, altitude {:.3} km, is {a0:.3} m/s² (thrust {:.1} N against a weight                      of {:.1} N); check stage 1's burn time, propellant and Isp",
+                    "{}: the vehicle does not lift off: its acceleration along the launcher at t = 0 s, \
+                     altitude {:.3} km, is {a0:.3} m/s² (thrust {:.1} N against a weight of \
+                     {:.1} N); check stage 1's burn time, propellant and Isp",
                     m.name,
                     m.altitude_m / 1e3,
                     veh.stages[0].engine.thrust_n(0.0),
@@ -1025,9 +1027,12 @@ impl Simulation {
         let end = snap(t, &y);
         let Some(bo) = burnout else {
             return Err(Error::Flight(format!(
-                "{}: the flight ended ({:?}) at t = {:.3} s, altitude {:.3} km, before the last stage's burnout",
+                "{}: the flight ended ({}) at t = {:.3} s, altitude {:.3} km, before the last stage's burnout",
                 m.name,
-                end_reason,
+                match end_reason {
+                    EndReason::Impact => "impact",
+                    _ => "time limit",
+                },
                 t,
                 end.altitude_m() / 1e3
             )));

@@ -1,0 +1,490 @@
+//! Dispersions: typed random perturbations of a mission's nominal values, declared in the
+//! mission file beside the values they perturb (`[launch.dispersions]`,
+//! `[stage.dispersions]`, `[aerodynamics.dispersions]`).
+//!
+//! Every dispersion is an *offset* added to the nominal value, in the nominal's own unit
+//! (`elevation_deg = { dist = "normal", sigma = 0.2 }` → φ0 + N(0, 0.2°)), except the scale
+//! factors (`thrust_scale`, `cd_scale`), whose offset is added to 1. How each one perturbs the
+//! model:
+//!
+//! | key | effect |
+//! |---|---|
+//! | `launch.elevation_deg`, `launch.azimuth_deg` | launch direction |
+//! | `launch.hold_time_s`, `launch.rail_length_m`, `launch.initial_speed_m_s` | the departure's own parameter |
+//! | `stage.thrust_scale` | thrust × s at fixed propellant mass and Isp: burn time ÷ s (a thrust table is compressed in time) |
+//! | `stage.isp_s` | Isp + δ at fixed propellant and burn time: thrust and total impulse scale with Isp, mass flow unchanged |
+//! | `stage.propellant_mass_kg` | m_p + δ at fixed burn time and Isp: mass flow and thrust scale with m_p |
+//! | `stage.structural_mass_kg` | m_s + δ (lift-off mass changes with it) |
+//! | `stage.ignition_delay_s`, `stage.separation_delay_s` | the sequence delay + δ |
+//! | `aerodynamics.cd_scale` | every Cd × s (continuum, transonic, free-molecular) |
+//!
+//! A draw that leaves a value outside its valid range (a negative delay, a scale ≤ 0) makes
+//! that run fail with the reason recorded; use a truncated normal to prevent it.
+
+use crate::mission::{Departure, Mission};
+use crate::models::propulsion::{Engine, ThrustLaw};
+use rand::Rng;
+use rand_distr::StandardNormal;
+use serde::Deserialize;
+
+/// Most draws a truncated normal may reject before the run fails (the bounds then hold less
+/// than ~1e-3 of the probability, which validation already refuses).
+const MAX_REJECTIONS: usize = 100_000;
+/// Smallest probability mass a truncated normal's bounds must hold (validation), so rejection
+/// sampling stays fast.
+pub const MIN_TRUNCATED_MASS: f64 = 1e-3;
+
+/// A distribution as written in the mission file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistFile {
+    /// `normal`, `truncated-normal` or `uniform`.
+    pub dist: DistKind,
+    /// Standard deviation (normal, truncated-normal), in the field's unit.
+    pub sigma: Option<f64>,
+    /// Lower bound of the offset (truncated-normal, uniform).
+    pub min: Option<f64>,
+    /// Upper bound of the offset (truncated-normal, uniform).
+    pub max: Option<f64>,
+}
+
+/// Distribution family names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DistKind {
+    /// N(0, σ).
+    Normal,
+    /// N(0, σ) restricted to [min, max].
+    TruncatedNormal,
+    /// U(min, max).
+    Uniform,
+}
+
+/// A validated distribution of an offset.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dist {
+    /// N(0, σ).
+    Normal {
+        /// Standard deviation.
+        sigma: f64,
+    },
+    /// N(0, σ) restricted to [min, max] (rejection sampling).
+    TruncatedNormal {
+        /// Standard deviation of the parent normal.
+        sigma: f64,
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// U(min, max).
+    Uniform {
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+}
+
+/// Standard normal CDF Φ(x) = ½ erfc(−x/√2), with erfc from the Numerical Recipes `erfcc`
+/// Chebyshev fit (fractional error < 1.2e-7 everywhere): used to validate truncation bounds and
+/// for the truncated normal's analytic moments.
+fn normal_cdf(x: f64) -> f64 {
+    let z = -x / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.5 * z.abs());
+    let r = t
+        * (-z * z - 1.265_512_23
+            + t * (1.000_023_68
+                + t * (0.374_091_96
+                    + t * (0.096_784_18
+                        + t * (-0.186_288_06
+                            + t * (0.278_868_07
+                                + t * (-1.135_203_98
+                                    + t * (1.488_515_87
+                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
+            .exp();
+    let erfc = if z >= 0.0 { r } else { 2.0 - r };
+    0.5 * erfc
+}
+
+impl Dist {
+    /// Validates a file entry; `key` names it in errors.
+    pub fn from_file(key: &str, d: &DistFile) -> Result<Dist, String> {
+        let need = |name: &str, v: Option<f64>| {
+            v.ok_or_else(|| format!("{key}: dist = \"{}\" needs {name}", kind_name(d.dist)))
+        };
+        let forbid = |name: &str, v: Option<f64>| match v {
+            Some(_) => Err(format!(
+                "{key}: dist = \"{}\" takes no {name}",
+                kind_name(d.dist)
+            )),
+            None => Ok(()),
+        };
+        let sigma_ok = |s: f64| {
+            if s.is_finite() && s >= 0.0 {
+                Ok(s)
+            } else {
+                Err(format!("{key}: sigma must be ≥ 0 (got {s})"))
+            }
+        };
+        let bounds_ok = |lo: f64, hi: f64| {
+            if lo.is_finite() && hi.is_finite() && lo < hi {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{key}: min must be < max, both finite (got min {lo}, max {hi})"
+                ))
+            }
+        };
+        match d.dist {
+            DistKind::Normal => {
+                forbid("min", d.min)?;
+                forbid("max", d.max)?;
+                Ok(Dist::Normal {
+                    sigma: sigma_ok(need("sigma", d.sigma)?)?,
+                })
+            }
+            DistKind::TruncatedNormal => {
+                let sigma = sigma_ok(need("sigma", d.sigma)?)?;
+                let (min, max) = (need("min", d.min)?, need("max", d.max)?);
+                bounds_ok(min, max)?;
+                if sigma <= 0.0 {
+                    return Err(format!(
+                        "{key}: a truncated normal needs sigma > 0 (got {sigma})"
+                    ));
+                }
+                let mass = normal_cdf(max / sigma) - normal_cdf(min / sigma);
+                if mass < MIN_TRUNCATED_MASS {
+                    return Err(format!(
+                        "{key}: [min, max] = [{min}, {max}] holds only {mass:.2e} of N(0, {sigma}): \
+                         the bounds must hold at least {MIN_TRUNCATED_MASS}"
+                    ));
+                }
+                Ok(Dist::TruncatedNormal { sigma, min, max })
+            }
+            DistKind::Uniform => {
+                forbid("sigma", d.sigma)?;
+                let (min, max) = (need("min", d.min)?, need("max", d.max)?);
+                bounds_ok(min, max)?;
+                Ok(Dist::Uniform { min, max })
+            }
+        }
+    }
+
+    /// One draw of the offset.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<f64, String> {
+        match *self {
+            Dist::Normal { sigma } => {
+                let z: f64 = rng.sample(StandardNormal);
+                Ok(sigma * z)
+            }
+            Dist::TruncatedNormal { sigma, min, max } => {
+                for _ in 0..MAX_REJECTIONS {
+                    let z: f64 = rng.sample(StandardNormal);
+                    let x = sigma * z;
+                    if (min..=max).contains(&x) {
+                        return Ok(x);
+                    }
+                }
+                Err(format!(
+                    "truncated normal N(0, {sigma}) on [{min}, {max}]: {MAX_REJECTIONS} draws rejected"
+                ))
+            }
+            Dist::Uniform { min, max } => Ok(rng.random_range(min..max)),
+        }
+    }
+
+    /// Mean and variance of the offset (analytic, for tests and documentation); the
+    /// truncated normal's use the standard formulas with φ and Φ.
+    pub fn moments(&self) -> (f64, f64) {
+        match *self {
+            Dist::Normal { sigma } => (0.0, sigma * sigma),
+            Dist::Uniform { min, max } => (0.5 * (min + max), (max - min).powi(2) / 12.0),
+            Dist::TruncatedNormal { sigma, min, max } => {
+                let pdf = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+                let (a, b) = (min / sigma, max / sigma);
+                let z = normal_cdf(b) - normal_cdf(a);
+                let mean = (pdf(a) - pdf(b)) / z;
+                let var = 1.0 + (a * pdf(a) - b * pdf(b)) / z - mean * mean;
+                (sigma * mean, sigma * sigma * var)
+            }
+        }
+    }
+}
+
+fn kind_name(k: DistKind) -> &'static str {
+    match k {
+        DistKind::Normal => "normal",
+        DistKind::TruncatedNormal => "truncated-normal",
+        DistKind::Uniform => "uniform",
+    }
+}
+
+/// What a dispersion perturbs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// Launch elevation, degrees.
+    Elevation,
+    /// Launch azimuth, degrees.
+    Azimuth,
+    /// Hold time, s.
+    HoldTime,
+    /// Rail length, m.
+    RailLength,
+    /// Initial speed, m/s.
+    InitialSpeed,
+    /// Stage k thrust scale (dimensionless).
+    ThrustScale(usize),
+    /// Stage k Isp, s.
+    Isp(usize),
+    /// Stage k propellant mass, kg.
+    PropellantMass(usize),
+    /// Stage k structural mass, kg.
+    StructuralMass(usize),
+    /// Stage k ignition delay, s.
+    IgnitionDelay(usize),
+    /// Stage k separation delay, s.
+    SeparationDelay(usize),
+    /// Cd scale (dimensionless).
+    CdScale,
+}
+
+/// One declared dispersion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dispersion {
+    /// Column name with unit, e.g. `stage2_isp_s`, `launch_elevation_deg`.
+    pub name: String,
+    /// What it perturbs.
+    pub target: Target,
+    /// The offset's distribution.
+    pub dist: Dist,
+}
+
+impl Dispersion {
+    /// The nominal value in the dispersion's unit.
+    pub fn nominal(&self, m: &Mission) -> f64 {
+        let st = &m.vehicle.stages;
+        match self.target {
+            Target::Elevation => m.elevation_rad.to_degrees(),
+            Target::Azimuth => m.azimuth_rad.to_degrees(),
+            Target::HoldTime => match m.departure {
+                Departure::Hold { time_s } => time_s,
+                _ => f64::NAN,
+            },
+            Target::RailLength => match m.departure {
+                Departure::Rail { length_m } => length_m,
+                _ => f64::NAN,
+            },
+            Target::InitialSpeed => match m.departure {
+                Departure::Speed { speed_m_s } => speed_m_s,
+                _ => f64::NAN,
+            },
+            Target::ThrustScale(_) | Target::CdScale => 1.0,
+            Target::Isp(k) => st[k].engine.isp_s,
+            Target::PropellantMass(k) => st[k].propellant_mass_kg,
+            Target::StructuralMass(k) => st[k].structural_mass_kg,
+            Target::IgnitionDelay(k) => st[k].ignition_delay_s,
+            Target::SeparationDelay(k) => st[k].separation_delay_s,
+        }
+    }
+}
+
+/// Rebuilds stage k's engine after its Isp, propellant or thrust scale changed.
+fn rebuild_engine(e: &Engine, isp_s: f64, propellant_kg: f64, burn_scale: f64) -> Engine {
+    match &e.law {
+        ThrustLaw::Constant { .. } => {
+            Engine::constant(isp_s, propellant_kg, e.burn_time_s * burn_scale)
+        }
+        ThrustLaw::Table { time_s, thrust_n } => Engine::from_table(
+            isp_s,
+            propellant_kg,
+            time_s.iter().map(|t| t * burn_scale).collect(),
+            thrust_n,
+        ),
+    }
+}
+
+/// The mission with every dispersion's value (`values[i]` for `disps[i]`, already nominal +
+/// offset) applied; an error names the value that left its valid range.
+pub fn apply(m: &Mission, disps: &[Dispersion], values: &[f64]) -> Result<Mission, String> {
+    let mut out = m.clone();
+    let n = out.vehicle.stages.len();
+    let mut thrust_scale = vec![1.0; n];
+    let mut touched = vec![false; n];
+    let positive = |name: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("{name} = {v} after dispersion: must be > 0"))
+        }
+    };
+    let non_negative = |name: &str, v: f64| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("{name} = {v} after dispersion: must be ≥ 0"))
+        }
+    };
+    for (d, &v) in disps.iter().zip(values) {
+        let st = &mut out.vehicle.stages;
+        match d.target {
+            Target::Elevation => {
+                if !(v > 0.0 && v <= 90.0) {
+                    return Err(format!(
+                        "{} = {v} after dispersion: must be in (0, 90]",
+                        d.name
+                    ));
+                }
+                out.elevation_rad = v.to_radians();
+            }
+            Target::Azimuth => out.azimuth_rad = v.to_radians(),
+            Target::HoldTime => {
+                out.departure = Departure::Hold {
+                    time_s: positive(&d.name, v)?,
+                }
+            }
+            Target::RailLength => {
+                out.departure = Departure::Rail {
+                    length_m: positive(&d.name, v)?,
+                }
+            }
+            Target::InitialSpeed => {
+                out.departure = Departure::Speed {
+                    speed_m_s: positive(&d.name, v)?,
+                }
+            }
+            Target::ThrustScale(k) => {
+                thrust_scale[k] = positive(&d.name, v)?;
+                touched[k] = true;
+            }
+            Target::Isp(k) => {
+                st[k].engine.isp_s = positive(&d.name, v)?;
+                touched[k] = true;
+            }
+            Target::PropellantMass(k) => {
+                st[k].propellant_mass_kg = positive(&d.name, v)?;
+                touched[k] = true;
+            }
+            Target::StructuralMass(k) => st[k].structural_mass_kg = positive(&d.name, v)?,
+            Target::IgnitionDelay(k) => st[k].ignition_delay_s = non_negative(&d.name, v)?,
+            Target::SeparationDelay(k) => st[k].separation_delay_s = non_negative(&d.name, v)?,
+            Target::CdScale => out.drag.cd_scale = positive(&d.name, v)?,
+        }
+    }
+    for k in 0..n {
+        if touched[k] {
+            let s = &mut out.vehicle.stages[k];
+            s.engine = rebuild_engine(
+                &s.engine,
+                s.engine.isp_s,
+                s.propellant_mass_kg,
+                1.0 / thrust_scale[k],
+            );
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn analytic_normal_cdf() {
+        // Oracle: Φ(0) = 0.5, Φ(1) = 0.841344746, Φ(−2) = 0.022750132 (standard tables).
+        assert!((normal_cdf(0.0) - 0.5).abs() < 1e-7);
+        assert!((normal_cdf(1.0) - 0.841_344_746).abs() < 2e-7);
+        assert!((normal_cdf(-2.0) - 0.022_750_132).abs() < 2e-7);
+    }
+
+    #[test]
+    fn analytic_sample_moments_match_each_distribution() {
+        // Oracle: the analytic mean and variance of each distribution; with n = 200 000 draws
+        // the sample mean's standard error is σ/√n and the variance's ≈ σ²√(2/n) (normal-like);
+        // 5 standard errors is a bound a correct sampler fails with probability < 1e-6.
+        let n = 200_000;
+        for d in [
+            Dist::Normal { sigma: 0.3 },
+            Dist::Uniform {
+                min: -1.0,
+                max: 3.0,
+            },
+            Dist::TruncatedNormal {
+                sigma: 1.0,
+                min: -0.5,
+                max: 2.0,
+            },
+        ] {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+            let xs: Vec<f64> = (0..n).map(|_| d.sample(&mut rng).unwrap()).collect();
+            let mean = xs.iter().sum::<f64>() / n as f64;
+            let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+            let (m0, v0) = d.moments();
+            let se_m = (v0 / n as f64).sqrt();
+            let se_v = v0 * (2.0 / n as f64).sqrt() * 1.5;
+            assert!((mean - m0).abs() < 5.0 * se_m, "{d:?}: mean {mean} vs {m0}");
+            assert!((var - v0).abs() < 5.0 * se_v, "{d:?}: var {var} vs {v0}");
+            if let Dist::TruncatedNormal { min, max, .. } | Dist::Uniform { min, max } = d {
+                assert!(xs.iter().all(|x| (min..=max).contains(x)));
+            }
+        }
+    }
+
+    #[test]
+    fn analytic_truncated_normal_moments_by_quadrature() {
+        // Oracle: the truncated normal's mean and variance by direct numerical integration of
+        // its density (Simpson, 20 000 intervals), independent of the φ/Φ formulas.
+        let (sigma, min, max): (f64, f64, f64) = (2.0, -1.0, 3.0);
+        let f = |x: f64| (-(x / sigma).powi(2) / 2.0).exp();
+        let n = 20_000;
+        let h = (max - min) / n as f64;
+        let simpson = |g: &dyn Fn(f64) -> f64| {
+            let mut s = g(min) + g(max);
+            for i in 1..n {
+                let x = min + i as f64 * h;
+                s += if i % 2 == 1 { 4.0 } else { 2.0 } * g(x);
+            }
+            s * h / 3.0
+        };
+        let z = simpson(&f);
+        let mean = simpson(&|x| x * f(x)) / z;
+        let var = simpson(&|x| x * x * f(x)) / z - mean * mean;
+        let (m, v) = Dist::TruncatedNormal { sigma, min, max }.moments();
+        // Φ's approximation error (1.2e-7) bounds the formula's accuracy.
+        assert!(
+            (m - mean).abs() < 1e-6 && (v - var).abs() < 1e-6,
+            "{m} {mean} {v} {var}"
+        );
+    }
+
+    #[test]
+    fn bad_specs_are_refused_with_the_key() {
+        let f = |dist, sigma, min, max| DistFile {
+            dist,
+            sigma,
+            min,
+            max,
+        };
+        let e = Dist::from_file(
+            "stage 1: isp_s",
+            &f(DistKind::Normal, Some(-1.0), None, None),
+        )
+        .unwrap_err();
+        assert!(e.contains("isp_s") && e.contains("≥ 0"), "{e}");
+        let e =
+            Dist::from_file("x", &f(DistKind::Uniform, None, Some(2.0), Some(1.0))).unwrap_err();
+        assert!(e.contains("min must be < max"), "{e}");
+        let e = Dist::from_file("x", &f(DistKind::Normal, None, None, None)).unwrap_err();
+        assert!(e.contains("needs sigma"), "{e}");
+        let e = Dist::from_file("x", &f(DistKind::Uniform, Some(1.0), Some(0.0), Some(1.0)))
+            .unwrap_err();
+        assert!(e.contains("takes no sigma"), "{e}");
+        let e = Dist::from_file(
+            "x",
+            &f(DistKind::TruncatedNormal, Some(1.0), Some(5.0), Some(6.0)),
+        )
+        .unwrap_err();
+        assert!(e.contains("holds only"), "{e}");
+    }
+}

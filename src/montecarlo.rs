@@ -1,0 +1,305 @@
+//! Monte Carlo dispersion analysis: thousands of dispersed copies of a mission flown in
+//! parallel, each to its last burnout (the osculating orbit is taken there).
+//!
+//! Run `i` draws its inputs from its own ChaCha8 stream `(seed, i)`, so the results do not
+//! depend on the thread count and any run can be replayed alone. A run that fails keeps its
+//! reason; the batch goes on.
+
+use crate::dispersion::{apply, Dispersion};
+use crate::error::{Error, Result};
+use crate::mission::Mission;
+use crate::sim::{FlyOptions, Simulation, Until};
+use crate::stats::{summarize, wilson_interval, Summary, Z_95};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Default seed of `vsb montecarlo` (printed with every result): the SS-520-5 launch date,
+/// 2018-02-03.
+pub const DEFAULT_SEED: u64 = 20_180_203;
+
+/// What one run produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOutput {
+    /// Osculating perigee altitude at last burnout, km.
+    pub perigee_altitude_km: f64,
+    /// Osculating apogee altitude at last burnout, km (infinite when unbound).
+    pub apogee_altitude_km: f64,
+    /// Inertial speed at last burnout, m/s.
+    pub burnout_speed_inertial_m_s: f64,
+    /// Relative flight-path angle at last burnout, degrees.
+    pub burnout_flight_path_angle_deg: f64,
+}
+
+/// One run: its index, its dispersed input values, and its result or failure reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecord {
+    /// Run index.
+    pub index: u64,
+    /// Dispersed values, one per declared dispersion, in the dispersion's unit.
+    pub inputs: Vec<f64>,
+    /// Outputs, or why the run failed.
+    pub result: std::result::Result<RunOutput, String>,
+}
+
+/// The RNG of run `index` under `seed`: stream `index` of ChaCha8 keyed by `seed`.
+pub fn rng_for(seed: u64, index: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(index);
+    r
+}
+
+/// The dispersed input values of run `index` (nominal + offset, in each dispersion's unit).
+pub fn draw_inputs(
+    m: &Mission,
+    disps: &[Dispersion],
+    seed: u64,
+    index: u64,
+) -> std::result::Result<Vec<f64>, String> {
+    let mut rng = rng_for(seed, index);
+    disps
+        .iter()
+        .map(|d| d.dist.sample(&mut rng).map(|x| d.nominal(m) + x))
+        .collect()
+}
+
+/// The mission of run `index`, dispersed.
+pub fn dispersed_mission(
+    m: &Mission,
+    seed: u64,
+    index: u64,
+) -> std::result::Result<(Vec<f64>, Mission), (Vec<f64>, String)> {
+    let inputs = draw_inputs(m, &m.dispersions, seed, index).map_err(|e| (Vec::new(), e))?;
+    match apply(m, &m.dispersions, &inputs) {
+        Ok(d) => Ok((inputs, d)),
+        Err(e) => Err((inputs, e)),
+    }
+}
+
+/// Flies run `index` of `m` to its last burnout.
+pub fn run_one(m: &Mission, seed: u64, index: u64) -> RunRecord {
+    let (inputs, dm) = match dispersed_mission(m, seed, index) {
+        Ok(x) => x,
+        Err((inputs, e)) => {
+            return RunRecord {
+                index,
+                inputs,
+                result: Err(e),
+            }
+        }
+    };
+    let sim = Simulation::new(dm);
+    let opts = FlyOptions {
+        until: Until::Burnout,
+        ..FlyOptions::default()
+    };
+    let result = sim
+        .fly(&opts)
+        .map(|f| RunOutput {
+            perigee_altitude_km: f.elements.perigee_altitude_m() / 1e3,
+            apogee_altitude_km: f.elements.apogee_altitude_m() / 1e3,
+            burnout_speed_inertial_m_s: f.burnout.v_inertial.norm(),
+            burnout_flight_path_angle_deg: f.burnout.flight_path_angle_rad().to_degrees(),
+        })
+        .map_err(|e| e.to_string());
+    RunRecord {
+        index,
+        inputs,
+        result,
+    }
+}
+
+/// Batch settings.
+#[derive(Debug, Clone, Copy)]
+pub struct Batch {
+    /// Number of runs.
+    pub runs: u64,
+    /// Seed.
+    pub seed: u64,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+/// Flies every run of the batch on `threads` workers; `progress` is called once per finished
+/// run (from any thread); `cancel` stops the batch early (the result is then `Err`).
+pub fn run_batch(
+    m: &Mission,
+    b: &Batch,
+    progress: &(dyn Fn() + Sync),
+    cancel: &AtomicBool,
+) -> Result<Vec<RunRecord>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(b.threads)
+        .build()
+        .map_err(|e| Error::Invalid(format!("--threads {}: {e}", b.threads)))?;
+    let out: Vec<Option<RunRecord>> = pool.install(|| {
+        (0..b.runs)
+            .into_par_iter()
+            .map(|i| {
+                if cancel.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let r = run_one(m, b.seed, i);
+                progress();
+                Some(r)
+            })
+            .collect()
+    });
+    if cancel.load(Ordering::Relaxed) {
+        return Err(Error::Flight("interrupted: no results written".into()));
+    }
+    Ok(out.into_iter().flatten().collect())
+}
+
+/// Statistics of a batch.
+#[derive(Debug, Clone, Serialize)]
+pub struct McSummary {
+    /// Mission name.
+    pub mission: String,
+    /// Runs flown.
+    pub runs: u64,
+    /// Seed.
+    pub seed: u64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Runs that failed (their reasons are in the CSV).
+    pub failed_runs: u64,
+    /// Fraction of all runs whose osculating perigee ≥ the threshold (failures count as not).
+    pub orbit_fraction: f64,
+    /// Wilson 95 % interval of the orbit fraction.
+    pub orbit_fraction_ci95: [f64; 2],
+    /// The orbit threshold on the perigee altitude, km.
+    pub min_perigee_km_for_orbit: f64,
+    /// Perigee altitude of the successful runs, km.
+    pub perigee_altitude_km: Option<Summary>,
+    /// Apogee altitude of the bound successful runs, km.
+    pub apogee_altitude_km: Option<Summary>,
+    /// Burnout inertial speed, m/s.
+    pub burnout_speed_inertial_m_s: Option<Summary>,
+    /// Burnout relative flight-path angle, degrees.
+    pub burnout_flight_path_angle_deg: Option<Summary>,
+    /// Declared dispersions (CSV column names).
+    pub dispersions: Vec<String>,
+    /// The most frequent failure reasons with their counts.
+    pub failure_reasons: Vec<(String, u64)>,
+    /// Wall time of the batch including start-up and statistics, s.
+    pub wall_time_s: f64,
+}
+
+/// Summarises a batch; `wall_time_s` is filled in by the caller.
+pub fn summarize_batch(
+    m: &Mission,
+    b: &Batch,
+    records: &[RunRecord],
+    min_perigee_km: f64,
+) -> McSummary {
+    let ok: Vec<&RunOutput> = records
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok())
+        .collect();
+    let col = |f: fn(&RunOutput) -> f64| ok.iter().map(|o| f(o)).collect::<Vec<f64>>();
+    let orbits = ok
+        .iter()
+        .filter(|o| o.perigee_altitude_km >= min_perigee_km)
+        .count() as u64;
+    let n = records.len() as u64;
+    let (lo, hi) = wilson_interval(orbits, n, Z_95);
+    let mut reasons: std::collections::BTreeMap<String, u64> = Default::default();
+    for r in records {
+        if let Err(e) = &r.result {
+            // Group by the reason without its run-specific numbers.
+            let key: String = e
+                .split(" at t = ")
+                .next()
+                .unwrap_or(e)
+                .chars()
+                .take(120)
+                .collect();
+            *reasons.entry(key).or_default() += 1;
+        }
+    }
+    let mut failure_reasons: Vec<(String, u64)> = reasons.into_iter().collect();
+    failure_reasons.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    failure_reasons.truncate(5);
+    McSummary {
+        mission: m.name.clone(),
+        runs: n,
+        seed: b.seed,
+        threads: b.threads,
+        failed_runs: n - ok.len() as u64,
+        orbit_fraction: if n > 0 { orbits as f64 / n as f64 } else { 0.0 },
+        orbit_fraction_ci95: [lo, hi],
+        min_perigee_km_for_orbit: min_perigee_km,
+        perigee_altitude_km: summarize(&col(|o| o.perigee_altitude_km)),
+        apogee_altitude_km: summarize(&col(|o| o.apogee_altitude_km)),
+        burnout_speed_inertial_m_s: summarize(&col(|o| o.burnout_speed_inertial_m_s)),
+        burnout_flight_path_angle_deg: summarize(&col(|o| o.burnout_flight_path_angle_deg)),
+        dispersions: m.dispersions.iter().map(|d| d.name.clone()).collect(),
+        failure_reasons,
+        wall_time_s: 0.0,
+    }
+}
+
+/// The per-run CSV: index, each dispersed input, outputs, outcome, error (units in headers).
+pub fn runs_csv(m: &Mission, records: &[RunRecord], min_perigee_km: f64) -> Result<Vec<u8>> {
+    let enc = |e: csv::Error| Error::Invalid(format!("CSV encoding failed: {e}"));
+    let mut w = csv::Writer::from_writer(Vec::with_capacity(160 * (records.len() + 1)));
+    let mut header: Vec<String> = vec!["run".into()];
+    header.extend(m.dispersions.iter().map(|d| d.name.clone()));
+    header.extend(
+        [
+            "perigee_altitude_km",
+            "apogee_altitude_km",
+            "burnout_speed_inertial_m_s",
+            "burnout_flight_path_angle_deg",
+            "outcome",
+            "error",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header).map_err(enc)?;
+    let nd = m.dispersions.len();
+    for r in records {
+        let mut row: Vec<String> = Vec::with_capacity(header.len());
+        row.push(r.index.to_string());
+        for k in 0..nd {
+            row.push(
+                r.inputs
+                    .get(k)
+                    .map(|x| format!("{x:.9}"))
+                    .unwrap_or_default(),
+            );
+        }
+        match &r.result {
+            Ok(o) => {
+                row.push(format!("{:.6}", o.perigee_altitude_km));
+                row.push(if o.apogee_altitude_km.is_finite() {
+                    format!("{:.6}", o.apogee_altitude_km)
+                } else {
+                    "inf".into()
+                });
+                row.push(format!("{:.6}", o.burnout_speed_inertial_m_s));
+                row.push(format!("{:.6}", o.burnout_flight_path_angle_deg));
+                row.push(
+                    if o.perigee_altitude_km >= min_perigee_km {
+                        "orbit"
+                    } else {
+                        "suborbital"
+                    }
+                    .into(),
+                );
+                row.push(String::new());
+            }
+            Err(e) => {
+                row.extend(["", "", "", ""].map(String::from));
+                row.push("failed".into());
+                row.push(e.clone());
+            }
+        }
+        w.write_record(&row).map_err(enc)?;
+    }
+    w.into_inner()
+        .map_err(|e| Error::Invalid(format!("CSV encoding failed: {e}")))
+}
