@@ -275,9 +275,14 @@ pub struct PayloadFile {
     /// Delay from last burnout to payload separation (thesis t_sc), s.
     #[serde(default)]
     pub separation_delay_s: f64,
-    /// Payload drag diameter after separation, m (default: the last stage's).
+    /// Payload drag diameter after separation, m (default: the last stage's, as the thesis
+    /// kept the full 557 mm body in its day-long runs).
     #[serde(default)]
     pub diameter_m: Option<f64>,
+    /// Constant drag coefficient of the payload after separation (default: the mission's Cd
+    /// model, as the thesis); e.g. 2.2, typical of a small satellite in free-molecular flow.
+    #[serde(default)]
+    pub drag_coefficient: Option<f64>,
 }
 
 /// `[[stage]]`: masses as propellant + structure, or as m0 (stack mass at ignition) + σ.
@@ -614,6 +619,9 @@ impl Mission {
         if let Some(dm) = f.payload.diameter_m {
             v.positive("payload.diameter_m", dm);
         }
+        if let Some(cd) = f.payload.drag_coefficient {
+            v.range("payload.drag_coefficient", cd, 0.0, 10.0);
+        }
         if f.stages.is_empty() {
             v.errors
                 .push("the stage list is empty: give at least one [[stage]] block".into());
@@ -769,6 +777,7 @@ impl Mission {
                 separation_delay_s: f.payload.separation_delay_s,
                 diameter_m: pd,
                 reference_area_m2: std::f64::consts::PI * pd * pd / 4.0,
+                drag_coefficient: f.payload.drag_coefficient,
             },
         };
         Ok(Mission {

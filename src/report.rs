@@ -170,6 +170,71 @@ pub struct RunJson {
     pub integrator: IntegratorJson,
     /// Where the flight stopped.
     pub end: EndJson,
+    /// Each revolution flown after last burnout (a perigee and the apogee after it); present
+    /// when the flight went round at least once (e.g. `--until 1d`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub revolutions: Vec<crate::sim::Revolution>,
+    /// Decay of the flown apsides, when there are at least two revolutions.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub orbit_decay: Option<DecayJson>,
+}
+
+/// Perigee at which an orbit is taken as decayed (re-entry imminent), km.
+pub const DECAY_PERIGEE_KM: f64 = 100.0;
+
+/// Decay of the apsides over the flown revolutions.
+#[derive(Debug, Clone, Serialize)]
+pub struct DecayJson {
+    /// Least-squares slope of the revolutions' perigee altitudes, km/day (negative: decaying).
+    pub perigee_km_per_day: f64,
+    /// Least-squares slope of the revolutions' apogee altitudes, km/day.
+    pub apogee_km_per_day: f64,
+    /// Revolutions flown.
+    pub revolutions: usize,
+    /// Time of the first perigee below 100 km within the span, s (the lifetime estimate);
+    /// null if it stayed above.
+    pub perigee_below_100_km_time_s: Option<f64>,
+}
+
+fn slope_per_day(xs: &[(f64, f64)]) -> f64 {
+    let n = xs.len() as f64;
+    let mx = xs.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = xs.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = xs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = xs.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    if sxx > 0.0 {
+        sxy / sxx * 86_400.0
+    } else {
+        0.0
+    }
+}
+
+/// Decay summary of a flight's revolutions.
+pub fn decay(f: &Flight) -> Option<DecayJson> {
+    let revs = f.revolutions();
+    if revs.len() < 2 {
+        return None;
+    }
+    let per: Vec<(f64, f64)> = revs
+        .iter()
+        .map(|r| (r.time_s, r.perigee_altitude_km))
+        .collect();
+    let apo: Vec<(f64, f64)> = revs
+        .iter()
+        .map(|r| (r.time_s, r.apogee_altitude_km))
+        .collect();
+    Some(DecayJson {
+        perigee_km_per_day: slope_per_day(&per),
+        apogee_km_per_day: slope_per_day(&apo),
+        revolutions: revs.len(),
+        perigee_below_100_km_time_s: f
+            .apsides
+            .iter()
+            .find(|a| {
+                a.kind == crate::sim::ApsisKind::Perigee && a.altitude_m < DECAY_PERIGEE_KM * 1e3
+            })
+            .map(|a| a.t),
+    })
 }
 
 fn opt_finite(x: f64) -> Option<f64> {
@@ -247,6 +312,8 @@ impl RunJson {
                 reason: end_name(f.end_reason),
                 state: StateJson::from(&f.end),
             },
+            revolutions: f.revolutions(),
+            orbit_decay: decay(f),
         }
     }
 }
@@ -375,6 +442,35 @@ pub fn text(m: &Mission, f: &Flight, j: &RunJson) -> String {
         "  = inertial speed at burnout {:>9.3}   (closure error {:.2e})",
         d.final_inertial_speed, d.closure_error
     );
+    if let Some(d) = &j.orbit_decay {
+        let _ = writeln!(
+            o,
+            "\n{} revolutions flown after burnout (perigee and apogee actually reached):",
+            d.revolutions
+        );
+        let _ = writeln!(
+            o,
+            "  {:>12} {:>14} {:>14}",
+            "time [s]", "perigee [km]", "apogee [km]"
+        );
+        for r in &j.revolutions {
+            let _ = writeln!(
+                o,
+                "  {:>12.1} {:>14.3} {:>14.3}",
+                r.time_s, r.perigee_altitude_km, r.apogee_altitude_km
+            );
+        }
+        let _ = writeln!(
+            o,
+            "  decay: perigee {:+.3} km/day, apogee {:+.3} km/day{}",
+            d.perigee_km_per_day,
+            d.apogee_km_per_day,
+            match d.perigee_below_100_km_time_s {
+                Some(t) => format!("; perigee below {DECAY_PERIGEE_KM} km at t = {t:.0} s ({:.2} days): lifetime estimate", t / 86_400.0),
+                None => format!("; perigee stayed above {DECAY_PERIGEE_KM} km within the span"),
+            }
+        );
+    }
     let s = &j.integrator;
     let _ = writeln!(
         o,

@@ -39,6 +39,8 @@ pub struct Payload {
     pub diameter_m: f64,
     /// Drag reference area after separation, m².
     pub reference_area_m2: f64,
+    /// Constant Cd after separation (`None`: the mission's drag model).
+    pub drag_coefficient: Option<f64>,
 }
 
 /// Stages (lowest first) and payload.

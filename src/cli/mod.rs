@@ -107,9 +107,10 @@ pub struct RunArgs {
     /// Write the trajectory to this CSV file (every --dt seconds plus a row at each event).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
-    /// Trajectory sampling interval for --csv, seconds.
-    #[arg(long, default_value_t = 1.0, value_name = "SECONDS")]
-    pub dt: f64,
+    /// Trajectory sampling interval for --csv, seconds (default 1 s, thinned for long spans
+    /// so a trajectory stays within ~5000 rows: a day is sampled every 17.3 s).
+    #[arg(long, value_name = "SECONDS")]
+    pub dt: Option<f64>,
     /// How far to fly: impact, apogee (first after last burnout), burnout, or a time since
     /// liftoff such as 600, 600s, 45min, 2h, 1d. Default: impact for a suborbital flight, the
     /// first apogee after last burnout for an orbital one.
@@ -129,6 +130,9 @@ pub struct CheckArgs {
     /// Mission file (TOML).
     pub mission: PathBuf,
 }
+
+/// Rows a default-thinned trajectory CSV aims at.
+const MAX_DEFAULT_ROWS: f64 = 5000.0;
 
 /// Parses `--until`.
 pub fn parse_until(s: &str) -> Result<Until> {
@@ -178,15 +182,21 @@ fn run_flight(a: &RunArgs) -> Result<String> {
         }
         mission.integrator.rtol = r;
     }
-    if a.csv.is_some() && !(a.dt.is_finite() && a.dt > 0.0) {
-        return Err(Error::Invalid(format!(
-            "--dt must be > 0 seconds (got {})",
-            a.dt
-        )));
-    }
     let until = match &a.until {
         Some(s) => parse_until(s)?,
         None => Until::Auto,
+    };
+    let dt = match a.dt {
+        Some(dt) if !(dt.is_finite() && dt > 0.0) => {
+            return Err(Error::Invalid(format!(
+                "--dt must be > 0 seconds (got {dt})"
+            )))
+        }
+        Some(dt) => dt,
+        None => match until {
+            Until::Time(span) => (span / MAX_DEFAULT_ROWS).max(1.0),
+            _ => 1.0,
+        },
     };
     let formulation = match a.formulation {
         FormulationArg::Cartesian => Formulation::Cartesian,
@@ -196,7 +206,7 @@ fn run_flight(a: &RunArgs) -> Result<String> {
     let flight = sim.fly(&FlyOptions {
         formulation,
         until,
-        sample_dt_s: a.csv.as_ref().map(|_| a.dt),
+        sample_dt_s: a.csv.as_ref().map(|_| dt),
         track_extrema: true,
     })?;
     let m = &sim.mission;

@@ -62,6 +62,8 @@ pub struct Phase<'a> {
     pub length_m: f64,
     /// Which side of the transonic band's Cd jump the arc is on.
     pub transonic: bool,
+    /// A constant Cd replacing the model (the separated payload's, if set).
+    pub cd_fixed: Option<f64>,
     /// Launch flight-path angle and azimuth, rad (used by held systems).
     pub launch: (f64, f64),
 }
@@ -89,7 +91,10 @@ impl Models {
     pub fn loads(&self, ph: &Phase<'_>, t: f64, alt_m: f64, v_m_s: f64) -> Loads {
         let atm = self.atmosphere.at(alt_m);
         let fl = flow(&atm, v_m_s, ph.length_m);
-        let cd = self.drag.cd(&fl, ph.transonic);
+        let cd = match ph.cd_fixed {
+            Some(c) => c,
+            None => self.drag.cd(&fl, ph.transonic),
+        };
         let (thrust_n, mass_flow_kg_s) = match ph.burning {
             Some((e, t_ign)) => (e.thrust_n(t - t_ign), e.mass_flow_kg_s(t - t_ign)),
             None => (0.0, 0.0),

@@ -184,6 +184,61 @@ impl Budget {
     }
 }
 
+/// Perigee or apogee.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ApsisKind {
+    /// Radial speed crosses zero upward.
+    Perigee,
+    /// Radial speed crosses zero downward.
+    Apogee,
+}
+
+/// An apsis actually flown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Apsis {
+    /// Time, s.
+    pub t: f64,
+    /// Altitude over R_E, m.
+    pub altitude_m: f64,
+    /// Which.
+    pub kind: ApsisKind,
+}
+
+/// One revolution: a perigee and the apogee after it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Revolution {
+    /// Time of the perigee, s.
+    pub time_s: f64,
+    /// Perigee altitude, km.
+    pub perigee_altitude_km: f64,
+    /// Altitude of the following apogee, km.
+    pub apogee_altitude_km: f64,
+}
+
+impl Flight {
+    /// Revolutions after last burnout: each perigee with the apogee that follows it
+    /// (an incomplete last revolution is left out).
+    pub fn revolutions(&self) -> Vec<Revolution> {
+        let mut out = Vec::new();
+        for (i, a) in self.apsides.iter().enumerate() {
+            if a.kind != ApsisKind::Perigee {
+                continue;
+            }
+            if let Some(b) = self.apsides[i + 1..]
+                .iter()
+                .find(|b| b.kind == ApsisKind::Apogee)
+            {
+                out.push(Revolution {
+                    time_s: a.t,
+                    perigee_altitude_km: a.altitude_m / 1e3,
+                    apogee_altitude_km: b.altitude_m / 1e3,
+                });
+            }
+        }
+        out
+    }
+}
+
 /// Why the flight stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EndReason {
@@ -220,6 +275,8 @@ pub struct Flight {
     pub stats: Stats,
     /// Recorded trajectory (empty unless sampling was asked for).
     pub samples: Vec<Sample>,
+    /// Actual apsides flown after last burnout (radial speed crossing zero), in time order.
+    pub apsides: Vec<Apsis>,
     /// Final state.
     pub end: Snapshot,
     /// Why it stopped.
@@ -453,6 +510,7 @@ const EV_APOGEE: usize = 1;
 const EV_MACH_LO: usize = 2;
 const EV_MACH_HI: usize = 3;
 const EV_RAIL: usize = 4;
+const EV_PERIGEE: usize = 5;
 
 /// Running maxima of dynamic pressure and Mach (value, time), refined on the dense output.
 #[derive(Clone, Copy, Default)]
@@ -650,6 +708,7 @@ impl Simulation {
                 area_m2,
                 length_m,
                 transonic: false,
+                cd_fixed: None,
                 launch,
             };
             let a0 = F::hold(models, ph0).derivs(0.0, yh)[3];
@@ -690,6 +749,7 @@ impl Simulation {
                     .in_band(s0.v_relative.norm() / a.speed_of_sound_m_s)
         };
         let mut max_alt = (s0.altitude_m(), 0.0);
+        let mut apsides: Vec<Apsis> = Vec::new();
         let mut ext = Extrema::default();
         let mut burnout: Option<Snapshot> = None;
         let mut stop_time = match opts.until {
@@ -719,6 +779,11 @@ impl Simulation {
                     area_m2,
                     length_m,
                     transonic,
+                    cd_fixed: if lowest.is_none() {
+                        veh.payload.drag_coefficient
+                    } else {
+                        None
+                    },
                     launch,
                 }
             };
@@ -942,6 +1007,8 @@ impl Simulation {
                     let g_lo = |t: f64, y: &SVector<f64, NF>| mach(t, y) - lo;
                     let g_hi = |t: f64, y: &SVector<f64, NF>| mach(t, y) - hi;
                     let never = |_t: f64, _y: &SVector<f64, NF>| 1.0;
+                    // Perigees matter once the vehicle is in its final coast (revolutions).
+                    let coasting = burnout.is_some();
                     let evs = [
                         Event {
                             g: &g_imp,
@@ -958,6 +1025,14 @@ impl Simulation {
                         Event {
                             g: if has_jumps { &g_hi } else { &never },
                             direction: Direction::Either,
+                        },
+                        Event {
+                            g: &never,
+                            direction: Direction::Rising,
+                        },
+                        Event {
+                            g: if coasting { &g_apo } else { &never },
+                            direction: Direction::Rising,
                         },
                     ];
                     let out = integrate(
@@ -992,12 +1067,32 @@ impl Simulation {
                         if s.altitude_m() > max_alt.0 {
                             max_alt = (s.altitude_m(), t);
                         }
-                        push_event(&mut events, &mut samples, "apogee".into(), s, &ph_now);
+                        // After last burnout the apsides go to their own list; the first
+                        // apogee also stays in the event list.
+                        if burnout.is_some() {
+                            apsides.push(Apsis {
+                                t,
+                                altitude_m: s.altitude_m(),
+                                kind: ApsisKind::Apogee,
+                            });
+                        }
+                        if burnout.is_none()
+                            || !apsides
+                                .iter()
+                                .any(|a| a.kind == ApsisKind::Apogee && a.t < t)
+                        {
+                            push_event(&mut events, &mut samples, "apogee".into(), s, &ph_now);
+                        }
                         if stop_at_apogee && burnout.is_some() {
                             end_reason = EndReason::Apogee;
                             break;
                         }
                     }
+                    EV_PERIGEE => apsides.push(Apsis {
+                        t,
+                        altitude_m: s.altitude_m(),
+                        kind: ApsisKind::Perigee,
+                    }),
                     EV_MACH_LO | EV_MACH_HI => {
                         transonic = !transonic;
                         let edge = if i == EV_MACH_LO { lo } else { hi };
@@ -1056,6 +1151,7 @@ impl Simulation {
             budget,
             stats,
             samples,
+            apsides,
             end,
             end_reason,
         })
