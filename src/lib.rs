@@ -20,6 +20,7 @@ pub mod integrate;
 pub mod mission;
 pub mod models;
 pub mod orbit;
+pub mod plot;
 pub mod sim;
 pub mod vehicle;
 
