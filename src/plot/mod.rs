@@ -10,8 +10,10 @@
 //! Axis labels carry their units; ticks fall on 1, 2 or 5 × 10ᵏ.
 
 mod chart;
+mod flight;
 mod svg;
 mod ticks;
 
 pub use chart::{Figure, Guide, Histogram, Panel};
+pub use flight::{flight_figures, great_circle_m, FLIGHT_FIGURES};
 pub use ticks::Ticks;
