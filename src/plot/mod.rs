@@ -11,9 +11,44 @@
 
 mod chart;
 mod flight;
+mod mc;
 mod svg;
 mod ticks;
 
+use std::path::Path;
+
 pub use chart::{Figure, Guide, Histogram, Panel};
 pub use flight::{flight_figures, great_circle_m, FLIGHT_FIGURES};
+pub use mc::{montecarlo_figures, McPlotData, MONTECARLO_FIGURES};
 pub use ticks::Ticks;
+
+use crate::{Error, Result};
+
+/// Largest number of points of a sweep series drawn with a dot at each point.
+const SWEEP_DOTS_MAX_POINTS: usize = 200;
+
+/// Writes a design-sweep figure (thesis figures 5.8, 5.9) to `path`: one line per
+/// `(name, points)` series, with a dot at each point when a series has at most 200. Give the
+/// units in the labels (`"thrust (kN)"`). Non-finite points break the line;
+/// [`Error::Invalid`] for no series, or a series with no finite point.
+pub fn sweep_figure(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<()> {
+    if series.is_empty() {
+        return Err(Error::Invalid(format!("sweep figure `{title}`: no series")));
+    }
+    let panel = series
+        .iter()
+        .fold(Panel::new(x_label, y_label), |p, (name, pts)| {
+            if pts.len() <= SWEEP_DOTS_MAX_POINTS {
+                p.line_with_dots(name, pts.iter().copied())
+            } else {
+                p.line(name, pts.iter().copied())
+            }
+        });
+    Figure::new(title).panel(panel).write(path)
+}
