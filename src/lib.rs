@@ -22,6 +22,7 @@ pub mod mission;
 pub mod models;
 pub mod montecarlo;
 pub mod orbit;
+pub mod plot;
 pub mod sim;
 pub mod stats;
 pub mod vehicle;
