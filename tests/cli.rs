@@ -347,3 +347,33 @@ fn cli_until_time_and_burnout() {
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(j["end"]["reason"], "burnout");
 }
+
+#[test]
+fn cli_plot_writes_valid_svgs() {
+    // Oracle: issue 5 §1 — seven flight figures and four Monte Carlo figures, each valid XML.
+    let d = tempfile::tempdir().unwrap();
+    let fl = d.path().join("flight");
+    let o = vsb(&[
+        "run",
+        "missions/vsb30-3.toml",
+        "--until",
+        "burnout",
+        "--plot",
+        fl.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mc = d.path().join("mc");
+    let o = vsb(&["montecarlo", "-n", "200", "--plot", mc.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for (dir, n) in [(&fl, 7), (&mc, 4)] {
+        let files: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        assert_eq!(files.len(), n, "{files:?}");
+        for f in files {
+            let text = std::fs::read_to_string(&f).unwrap();
+            roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        }
+    }
+}

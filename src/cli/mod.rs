@@ -75,6 +75,10 @@ pub struct MonteCarloArgs {
     /// Orbit threshold on the osculating perigee altitude, km (default: the mission's, 150).
     #[arg(long, value_name = "KM", allow_negative_numbers = true)]
     pub min_perigee_km: Option<f64>,
+    /// Write SVG figures to this directory: perigee and apogee histograms, perigee–apogee
+    /// scatter with the orbit threshold, burnout speed vs flight-path angle.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
 }
 
 /// `vsb deltav`.
@@ -122,6 +126,10 @@ pub struct RunArgs {
     /// Override the mission's integrator relative tolerance.
     #[arg(long)]
     pub rtol: Option<f64>,
+    /// Write SVG figures of the flight to this directory (altitude, speeds, flight-path
+    /// angle, dynamic pressure, thrust and mass, altitude vs downrange, ground track).
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
 }
 
 /// `vsb check`.
@@ -206,7 +214,7 @@ fn run_flight(a: &RunArgs) -> Result<String> {
     let flight = sim.fly(&FlyOptions {
         formulation,
         until,
-        sample_dt_s: a.csv.as_ref().map(|_| dt),
+        sample_dt_s: (a.csv.is_some() || a.plot.is_some()).then_some(dt),
         track_extrema: true,
     })?;
     let m = &sim.mission;
@@ -223,6 +231,9 @@ fn run_flight(a: &RunArgs) -> Result<String> {
     };
     if let (Some(path), Some(bytes)) = (&a.csv, csv) {
         report::write_atomic(path, &bytes)?;
+    }
+    if let Some(dir) = &a.plot {
+        crate::plot::flight_figures(&flight, m, dir)?;
     }
     Ok(out)
 }
@@ -361,6 +372,21 @@ fn montecarlo(a: &MonteCarloArgs) -> Result<String> {
             return Err(Error::Flight("interrupted: no results written".into()));
         }
         report::write_atomic(path, &bytes)?;
+    }
+    if let Some(dir) = &a.plot {
+        let ok: Vec<_> = records
+            .iter()
+            .filter_map(|r| r.result.as_ref().ok())
+            .collect();
+        let data = crate::plot::McPlotData {
+            perigee_km: ok.iter().map(|o| o.perigee_altitude_km).collect(),
+            apogee_km: ok.iter().map(|o| o.apogee_altitude_km).collect(),
+            burnout_speed_m_s: ok.iter().map(|o| o.burnout_speed_inertial_m_s).collect(),
+            burnout_fpa_deg: ok.iter().map(|o| o.burnout_flight_path_angle_deg).collect(),
+            orbit_threshold_km: min_perigee_km,
+            title: format!("{}, {} runs", mission.name, a.runs),
+        };
+        crate::plot::montecarlo_figures(dir, &data)?;
     }
     if a.json {
         return Ok(serde_json::to_string_pretty(&summary)
