@@ -180,6 +180,9 @@ pub struct OutputArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Also draw the sweep as an SVG figure at FILE.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
 }
 
 /// `vsb sweep structural-mass` (defaults: figure 5.8's 360 kg of propellant, 4 kg payload).
@@ -768,6 +771,29 @@ pub fn run_structural_mass(args: &StructuralMassArgs) -> Result<()> {
         }
     }
 
+    if let Some(path) = &args.output.plot {
+        let series: Vec<(String, Vec<(f64, f64)>)> = pairs
+            .iter()
+            .map(|p| {
+                let pts = rows
+                    .iter()
+                    .filter(|r| r.propellant == p)
+                    .map(|r| (r.thrust_n / 1e3, r.structural_mass_kg))
+                    .collect();
+                (data.propellants[p].name.clone(), pts)
+            })
+            .collect();
+        crate::plot::sweep_figure(
+            path,
+            &format!(
+                "Structural mass vs thrust, {:.0} kg propellant (figure 5.8)",
+                args.propellant_mass_kg
+            ),
+            "vacuum thrust (kN)",
+            "structural mass (kg)",
+            &series,
+        )?;
+    }
     if let Some(path) = &args.output.csv {
         write_csv(path, &csv_bytes(&rows)?)?;
         if to_csv_stdout {
@@ -902,6 +928,22 @@ pub fn run_third_stage(lower: &[RocketStage], args: &ThirdStageArgs) -> Result<(
         s
     };
 
+    if let Some(path) = &args.output.plot {
+        let pts = points
+            .iter()
+            .map(|p| (p.stage_mass_kg, p.total_delta_v_m_s / 1e3))
+            .collect();
+        crate::plot::sweep_figure(
+            path,
+            &format!(
+                "Total ΔV vs upper-stage mass, {:.0} N, Isp {:.0} s (figure 5.9)",
+                args.thrust_n, args.isp_s
+            ),
+            "upper-stage mass (kg)",
+            "total ideal ΔV (km/s)",
+            &[("total ΔV".to_string(), pts)],
+        )?;
+    }
     if let Some(path) = &args.output.csv {
         write_csv(path, &csv_bytes(&points)?)?;
         if to_csv_stdout {
