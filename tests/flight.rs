@@ -421,3 +421,26 @@ fn liquid_stage_rejects_conflicting_keys_and_unknown_propellant() {
     let e = Mission::parse(&bad, None).unwrap_err().to_string();
     assert!(e.contains("stage 3") && e.contains("unobtainium"), "{e}");
 }
+
+#[test]
+fn transonic_edge_chatter_is_bounded() {
+    // Oracle: the model's own degeneracy — a stage falling back into thick air while burning
+    // can hold thrust ≈ drag at a Cd jump (found with t_i3 = 112.5 s, which once exhausted
+    // memory). With the edge hysteresis the flight must end (here: impact before burnout),
+    // not chatter forever.
+    let text = std::fs::read_to_string(mission_path("vsb30-3.toml"))
+        .unwrap()
+        .replacen("ignition_delay_s = 48.0 ", "ignition_delay_s = 112.5 ", 1);
+    let m = Mission::parse(&text, None).unwrap();
+    let e = Simulation::new(m)
+        .fly(&FlyOptions {
+            until: Until::Burnout,
+            ..FlyOptions::default()
+        })
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("impact") && e.contains("before the last stage's burnout"),
+        "{e}"
+    );
+}

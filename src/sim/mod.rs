@@ -512,6 +512,14 @@ const EV_MACH_HI: usize = 3;
 const EV_RAIL: usize = 4;
 const EV_PERIGEE: usize = 5;
 
+/// Overshoot of a transonic-band edge needed to cross it back soon after crossing it, Mach.
+pub const BAND_HYSTERESIS_MACH: f64 = 0.01;
+/// How long after an edge crossing that overshoot is required, s. Nominal flights cross each
+/// edge once each way, far apart, so they never see it.
+pub const BAND_HYSTERESIS_S: f64 = 1.0;
+/// Band-edge crossings after which a flight is declared degenerate.
+pub const MAX_BAND_SWITCHES: usize = 10_000;
+
 /// Running maxima of dynamic pressure and Mach (value, time), refined on the dense output.
 #[derive(Clone, Copy, Default)]
 struct Extrema {
@@ -750,6 +758,8 @@ impl Simulation {
         };
         let mut max_alt = (s0.altitude_m(), 0.0);
         let mut apsides: Vec<Apsis> = Vec::new();
+        let mut band_last: Option<(usize, bool, f64)> = None;
+        let mut band_switches: usize = 0;
         let mut ext = Extrema::default();
         let mut burnout: Option<Snapshot> = None;
         let mut stop_time = match opts.until {
@@ -883,6 +893,19 @@ impl Simulation {
             }
             let ph = phase_of(burning, lowest, transonic, &ignition_time);
             let (lo, hi) = models.drag.mach_jumps().unwrap_or((f64::NAN, f64::NAN));
+            // Effective band edges: right after crossing an edge, crossing it back needs an
+            // overshoot of BAND_HYSTERESIS_MACH (for BAND_HYSTERESIS_S), so a vehicle whose
+            // thrust balances drag at an edge cannot chatter between the two Cd values.
+            let edge_shift = |edge: usize, t: f64| match band_last {
+                Some((e, rising, tc)) if e == edge && t < tc + BAND_HYSTERESIS_S => {
+                    if rising {
+                        -BAND_HYSTERESIS_MACH
+                    } else {
+                        BAND_HYSTERESIS_MACH
+                    }
+                }
+                _ => 0.0,
+            };
             let has_jumps = models.drag.mach_jumps().is_some();
             let mut last_alt = snap(t, &y).altitude_m();
             let phase_label = || self.phase_name(burning, holding);
@@ -945,8 +968,12 @@ impl Simulation {
                         s.v_relative.norm()
                             / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
                     };
-                    let g_lo = |t: f64, y: &SVector<f64, NH>| mach(t, y) - lo;
-                    let g_hi = |t: f64, y: &SVector<f64, NH>| mach(t, y) - hi;
+                    let g_lo = |t: f64, y: &SVector<f64, NH>| {
+                        mach(t, y) - (lo + edge_shift(EV_MACH_LO, t))
+                    };
+                    let g_hi = |t: f64, y: &SVector<f64, NH>| {
+                        mach(t, y) - (hi + edge_shift(EV_MACH_HI, t))
+                    };
                     let g_rail =
                         |_t: f64, y: &SVector<f64, NH>| y[IS_H] - rail.unwrap_or(f64::INFINITY);
                     let never = |_t: f64, _y: &SVector<f64, NH>| 1.0;
@@ -1004,8 +1031,12 @@ impl Simulation {
                         s.v_relative.norm()
                             / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
                     };
-                    let g_lo = |t: f64, y: &SVector<f64, NF>| mach(t, y) - lo;
-                    let g_hi = |t: f64, y: &SVector<f64, NF>| mach(t, y) - hi;
+                    let g_lo = |t: f64, y: &SVector<f64, NF>| {
+                        mach(t, y) - (lo + edge_shift(EV_MACH_LO, t))
+                    };
+                    let g_hi = |t: f64, y: &SVector<f64, NF>| {
+                        mach(t, y) - (hi + edge_shift(EV_MACH_HI, t))
+                    };
                     let never = |_t: f64, _y: &SVector<f64, NF>| 1.0;
                     // Perigees matter once the vehicle is in its final coast (revolutions).
                     let coasting = burnout.is_some();
@@ -1094,6 +1125,20 @@ impl Simulation {
                         kind: ApsisKind::Perigee,
                     }),
                     EV_MACH_LO | EV_MACH_HI => {
+                        // Rising through the low edge enters the band; rising through the high
+                        // edge leaves it.
+                        let rising = (i == EV_MACH_LO) != transonic;
+                        band_last = Some((i, rising, t));
+                        band_switches += 1;
+                        if band_switches > MAX_BAND_SWITCHES {
+                            return Err(Error::Numerical(format!(
+                                "{}: the Mach number crossed the transonic band's edges more than \
+                                 {MAX_BAND_SWITCHES} times (last at t = {t:.3} s, altitude {:.3} \
+                                 km): thrust and drag balance at a Cd jump; use a cd_table",
+                                m.name,
+                                s.altitude_m() / 1e3
+                            )));
+                        }
                         transonic = !transonic;
                         let edge = if i == EV_MACH_LO { lo } else { hi };
                         let ph2 = phase_of(burning, lowest, transonic, &ignition_time);
