@@ -13,7 +13,7 @@
 
 pub mod deltav;
 pub mod mass;
-mod solve;
+pub(crate) mod solve;
 pub mod staging;
 pub mod sweep;
 
