@@ -24,6 +24,7 @@ pub mod sim;
 pub mod vehicle;
 
 pub mod report;
+pub mod tune;
 
 pub use error::{Error, Result};
 pub use mission::Mission;

@@ -1,0 +1,1025 @@
+//! Insertion tuning: the last stage's ignition delay (and, optionally, the launch elevation)
+//! that meets a condition at last burnout, found by bracketing and Brent's methods instead of
+//! the thesis's trial and error (MODEL.md §8–§9; the thesis lists "an algorithm that is not
+//! trial and error" as future work).
+//!
+//! Every evaluation flies the mission to last burnout ([`Until::Burnout`]). A flight that ends
+//! before last burnout (an impact: [`Error::Flight`]) is *infeasible*: root searches treat it as
+//! a wall and bisect toward it, minimisations treat it as +∞. Numerical and input errors are
+//! not infeasibility and stop the search with their own message. The feasible set between two
+//! feasible points is assumed to be feasible.
+//!
+//! # Method, per [`Rule`] (no grid of guesses anywhere)
+//! - **Flight-path angle 0** (relative, the thesis's φ, or inertial): an outward search from the
+//!   starting delay (the mission's value unless [`Options::start_delay_s`]) with steps of
+//!   [`DELAY_STEP_S`] doubling each time, always continuing on the side whose last |φ| is the
+//!   smaller, stops at the first sign change between neighbouring feasible points; Brent–Dekker
+//!   then solves φ = 0 on that bracket to [`DELAY_XTOL_S`].
+//! - **Maximal perigee**: a downhill walk from the start (doubling steps) until the perigee falls
+//!   again brackets the maximum; Brent's minimisation of −perigee finishes it to
+//!   [`DELAY_MIN_XTOL_S`].
+//! - **Target perigee**: the maximal perigee first. A target above it has no solution (the error
+//!   says how high the perigee can go); otherwise the target is met on both sides of the
+//!   maximum (igniting earlier burns out climbing, later descending): the search expands from the
+//!   maximum toward the starting delay's side first and solves the root there.
+//! - **Target apogee**: the mirror image: the osculating apogee is lowest near a horizontal
+//!   burnout, so the minimal apogee comes first, then a root beside it. The apogee is also low
+//!   on the suborbital branches (a steep or a falling burnout), so its minimum is searched from
+//!   the maximal perigee's delay (found first, as above), not from the start. The root is taken
+//!   on −1/r_apogee = −(1 − e)/(r_p (1 + e)), which is continuous through an unbound orbit.
+//!
+//! With [`Options::also_elevation`] the search is nested 1-D in 1-D: for each launch elevation
+//! the delay is solved as above (warm-started from the previous elevation's solution), and the
+//! elevation is then chosen by the same 1-D machinery, in degrees with steps of
+//! [`ELEVATION_STEP_DEG`] within [[`ELEVATION_MIN_DEG`], 90°]:
+//! - φ = 0 rules: inner φ = 0, outer *maximal perigee* over elevation;
+//! - maximal perigee: inner and outer maximal perigee (a maximum over both);
+//! - target perigee: inner φ = 0, outer perigee = target (beside the maximum, as above);
+//! - target apogee: inner φ = 0, outer apogee = target (outward root search from the mission's
+//!   elevation).
+//!
+//! The functions here do no I/O and hold no shared state: [`solve_ignition_delay`] can be called
+//! from many threads at once (Monte Carlo re-solves each dispersed run's own delay).
+
+use std::cell::{Cell, RefCell};
+
+use crate::consts::R_EARTH_M;
+use crate::design::solve::{minimise, root};
+use crate::error::{Error, Result};
+use crate::mission::Mission;
+use crate::orbit::Elements;
+use crate::sim::{Flight, FlyOptions, Formulation, Simulation, Until};
+
+/// First step of the outward searches in ignition delay, s.
+pub const DELAY_STEP_S: f64 = 2.0;
+/// Root tolerance in ignition delay, s (φ changes by ~0.5°/s near the VSB-30-3 solution, so
+/// this is far below any physical meaning; it costs only a few extra flights).
+pub const DELAY_XTOL_S: f64 = 1e-8;
+/// Minimisation tolerance in ignition delay, s (the perigee is flat at its maximum).
+pub const DELAY_MIN_XTOL_S: f64 = 1e-4;
+/// How close to the edge of the feasible delays (impact before burnout) a search goes, s.
+pub const DELAY_EDGE_TOL_S: f64 = 1e-3;
+/// Default upper bound of the ignition delay, s.
+pub const DEFAULT_MAX_DELAY_S: f64 = 3600.0;
+/// First step of the outward searches in launch elevation, degrees.
+pub const ELEVATION_STEP_DEG: f64 = 1.0;
+/// Lowest launch elevation tried, degrees (the mission file requires > 0).
+pub const ELEVATION_MIN_DEG: f64 = 0.5;
+/// Root tolerance in launch elevation, degrees.
+pub const ELEVATION_XTOL_DEG: f64 = 1e-7;
+/// Minimisation tolerance in launch elevation, degrees.
+pub const ELEVATION_MIN_XTOL_DEG: f64 = 1e-4;
+
+/// What the tuned ignition delay must achieve at last burnout.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Rule {
+    /// Flight-path angle of the Earth-relative velocity (the thesis's φ) equal to 0.
+    FlightPathAngle,
+    /// Flight-path angle of the inertial velocity equal to 0.
+    FlightPathAngleInertial,
+    /// Maximal osculating perigee altitude.
+    MaxPerigee,
+    /// Osculating perigee altitude equal to this, m.
+    PerigeeAltitude(f64),
+    /// Osculating apogee altitude equal to this, m.
+    ApogeeAltitude(f64),
+}
+
+impl Rule {
+    /// A short description for reports, e.g. "relative flight-path angle 0 at last burnout".
+    pub fn describe(&self) -> String {
+        match self {
+            Rule::FlightPathAngle => "relative flight-path angle φ = 0 at last burnout".into(),
+            Rule::FlightPathAngleInertial => {
+                "inertial flight-path angle = 0 at last burnout".into()
+            }
+            Rule::MaxPerigee => "maximal osculating perigee at last burnout".into(),
+            Rule::PerigeeAltitude(h) => {
+                format!("osculating perigee {:.3} km at last burnout", h / 1e3)
+            }
+            Rule::ApogeeAltitude(h) => {
+                format!("osculating apogee {:.3} km at last burnout", h / 1e3)
+            }
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        match *self {
+            Rule::PerigeeAltitude(h) | Rule::ApogeeAltitude(h)
+                if !(h.is_finite() && h > -R_EARTH_M) =>
+            {
+                Err(Error::Invalid(format!(
+                    "tune: the target altitude must be finite and above the Earth's centre \
+                     (> {:.3} km) (got {} km)",
+                    -R_EARTH_M / 1e3,
+                    h / 1e3
+                )))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// How to search.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// Also tune the launch elevation (nested 1-D/1-D search, see the module docs).
+    pub also_elevation: bool,
+    /// Starting ignition delay, s (default: the mission's value).
+    pub start_delay_s: Option<f64>,
+    /// Largest ignition delay considered, s.
+    pub max_delay_s: f64,
+    /// Equations of motion of every flight.
+    pub formulation: Formulation,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            also_elevation: false,
+            start_delay_s: None,
+            max_delay_s: DEFAULT_MAX_DELAY_S,
+            formulation: Formulation::Cartesian,
+        }
+    }
+}
+
+/// A solved insertion.
+#[derive(Clone, Debug)]
+pub struct Tuned {
+    /// The rule solved.
+    pub rule: Rule,
+    /// Index (0-based) of the stage whose ignition delay was tuned: the last one.
+    pub stage_index: usize,
+    /// Solved ignition delay of the last stage after the previous separation, s.
+    pub ignition_delay_s: f64,
+    /// The mission's own ignition delay of that stage, s.
+    pub nominal_ignition_delay_s: f64,
+    /// Solved launch elevation, degrees (`None` unless it was tuned).
+    pub elevation_deg: Option<f64>,
+    /// The mission's launch elevation, degrees.
+    pub nominal_elevation_deg: f64,
+    /// Relative flight-path angle at last burnout, degrees.
+    pub flight_path_angle_deg: f64,
+    /// Inertial flight-path angle at last burnout, degrees.
+    pub flight_path_angle_inertial_deg: f64,
+    /// Osculating elements at last burnout.
+    pub elements: Elements,
+    /// The flight to last burnout at the solution.
+    pub flight: Flight,
+    /// Flights evaluated by the whole search (including the last one).
+    pub evaluations: usize,
+    /// The mission with the solved value(s) substituted.
+    pub mission: Mission,
+}
+
+/// Solves the last stage's ignition delay for `rule` with default [`Options`] (start from the
+/// mission's value, elevation fixed). No I/O, no shared state: safe to call from many threads.
+pub fn solve_ignition_delay(mission: &Mission, rule: &Rule) -> Result<Tuned> {
+    tune(mission, rule, &Options::default())
+}
+
+/// Solves the last stage's ignition delay (and the launch elevation if asked) for `rule`.
+///
+/// Errors: [`Error::Invalid`] for a mission with a single stage or options out of range;
+/// [`Error::Flight`] when no solution exists (the message says what was reachable);
+/// [`Error::Numerical`] when a flight's integration fails.
+pub fn tune(mission: &Mission, rule: &Rule, opts: &Options) -> Result<Tuned> {
+    rule.validate()?;
+    let n = mission.vehicle.stages.len();
+    if n < 2 {
+        return Err(Error::Invalid(format!(
+            "{}: tuning needs at least two stages (the first ignites at liftoff; only a later \
+             stage's ignition delay can be tuned)",
+            mission.name
+        )));
+    }
+    let k = n - 1;
+    let nominal_delay = mission.vehicle.stages[k].ignition_delay_s;
+    if !(opts.max_delay_s.is_finite() && opts.max_delay_s > 0.0) {
+        return Err(Error::Invalid(format!(
+            "tune: the largest ignition delay must be > 0 s (got {})",
+            opts.max_delay_s
+        )));
+    }
+    let start = opts.start_delay_s.unwrap_or(nominal_delay);
+    if !(start.is_finite() && (0.0..=opts.max_delay_s).contains(&start)) {
+        return Err(Error::Invalid(format!(
+            "tune: the starting ignition delay must be in [0, {}] s (got {start})",
+            opts.max_delay_s
+        )));
+    }
+    let ctx = Ctx {
+        mission,
+        stage: k,
+        formulation: opts.formulation,
+        count: Cell::new(0),
+        delay_axis: Axis {
+            lo: 0.0,
+            hi: opts.max_delay_s,
+            step: DELAY_STEP_S,
+            edge_tol: DELAY_EDGE_TOL_S,
+            root_xtol: DELAY_XTOL_S,
+            min_xtol: DELAY_MIN_XTOL_S,
+        },
+    };
+    let nominal_elevation_deg = mission.elevation_rad.to_degrees();
+    let (delay, elevation, flight) = if opts.also_elevation {
+        let (e, d, f) = ctx.solve_with_elevation(rule, start, nominal_elevation_deg)?;
+        (d, Some(e), f)
+    } else {
+        let (d, f) = ctx.solve_delay(rule, start, nominal_elevation_deg)?;
+        (d, None, f)
+    };
+    let mut tuned_mission = mission.clone();
+    tuned_mission.vehicle.stages[k].ignition_delay_s = delay;
+    if let Some(e) = elevation {
+        tuned_mission.elevation_rad = e.to_radians();
+    }
+    Ok(Tuned {
+        rule: *rule,
+        stage_index: k,
+        ignition_delay_s: delay,
+        nominal_ignition_delay_s: nominal_delay,
+        elevation_deg: elevation,
+        nominal_elevation_deg,
+        flight_path_angle_deg: flight.burnout.flight_path_angle_rad().to_degrees(),
+        flight_path_angle_inertial_deg: flight
+            .burnout
+            .flight_path_angle_inertial_rad()
+            .to_degrees(),
+        elements: flight.elements,
+        flight,
+        evaluations: ctx.count.get(),
+        mission: tuned_mission,
+    })
+}
+
+/// The mission file `original` with the solved value(s) of `tuned` substituted: the last
+/// `[[stage]]`'s `ignition_delay_s` and, if tuned, `[launch] elevation_deg`. Everything else —
+/// comments, layout, key order — is kept; the substituted values keep their trailing comments,
+/// with a note of the previous value appended. Values are written in full precision, so the
+/// file flies to the same solution.
+pub fn tuned_mission_text(original: &str, tuned: &Tuned) -> Result<String> {
+    let mut doc: toml_edit::DocumentMut = original.parse().map_err(|e: toml_edit::TomlError| {
+        Error::Invalid(format!(
+            "the mission text does not parse as TOML: {}",
+            e.to_string().trim_end()
+        ))
+    })?;
+    let why = match tuned.rule {
+        Rule::FlightPathAngle => "fpa".to_string(),
+        Rule::FlightPathAngleInertial => "fpa-inertial".to_string(),
+        Rule::MaxPerigee => "max-perigee".to_string(),
+        Rule::PerigeeAltitude(h) => format!("perigee-km={}", h / 1e3),
+        Rule::ApogeeAltitude(h) => format!("apogee-km={}", h / 1e3),
+    };
+    let stages = doc
+        .get_mut("stage")
+        .and_then(|s| s.as_array_of_tables_mut())
+        .ok_or_else(|| {
+            Error::Invalid(
+                "the mission text has no [[stage]] tables to rewrite (inline stage arrays are \
+                 not rewritten)"
+                    .into(),
+            )
+        })?;
+    if stages.len() != tuned.mission.vehicle.stages.len() {
+        return Err(Error::Invalid(format!(
+            "the mission text has {} [[stage]] tables but the tuned mission has {} stages",
+            stages.len(),
+            tuned.mission.vehicle.stages.len()
+        )));
+    }
+    let last = stages
+        .get_mut(tuned.stage_index)
+        .ok_or_else(|| Error::Invalid("no last [[stage]] table".into()))?;
+    set_keeping_comment(
+        last,
+        "ignition_delay_s",
+        tuned.ignition_delay_s,
+        &format!(
+            "vsb tune --target {why}: was {}",
+            tuned.nominal_ignition_delay_s
+        ),
+    )?;
+    if let Some(e) = tuned.elevation_deg {
+        let launch = doc
+            .get_mut("launch")
+            .and_then(|l| l.as_table_like_mut())
+            .ok_or_else(|| Error::Invalid("the mission text has no [launch] table".into()))?;
+        set_keeping_comment(
+            launch,
+            "elevation_deg",
+            e,
+            &format!(
+                "vsb tune --target {why} --also-elevation: was {}",
+                tuned.nominal_elevation_deg
+            ),
+        )?;
+    }
+    Ok(doc.to_string())
+}
+
+/// Sets `key = x` in `table`, keeping the old value's decoration and appending `note` to its
+/// trailing comment (or adding one).
+fn set_keeping_comment(
+    table: &mut dyn toml_edit::TableLike,
+    key: &str,
+    x: f64,
+    note: &str,
+) -> Result<()> {
+    let mut value = toml_edit::Value::from(x);
+    match table.get_mut(key) {
+        Some(item) => {
+            let old = item.as_value_mut().ok_or_else(|| {
+                Error::Invalid(format!("`{key}` in the mission text is not a value"))
+            })?;
+            let prefix = old.decor().prefix().and_then(|p| p.as_str()).unwrap_or(" ");
+            let suffix = old.decor().suffix().and_then(|s| s.as_str()).unwrap_or("");
+            let suffix = if suffix.contains('#') {
+                format!("{}; {note}", suffix.trim_end())
+            } else {
+                format!("  # {note}")
+            };
+            value.decor_mut().set_prefix(prefix.to_string());
+            value.decor_mut().set_suffix(suffix);
+            *old = value;
+        }
+        None => {
+            value.decor_mut().set_prefix(" ");
+            value.decor_mut().set_suffix(format!("  # {note}"));
+            table.insert(key, toml_edit::Item::Value(value));
+        }
+    }
+    Ok(())
+}
+
+/// Bounds, first step and tolerances of one search variable (user units: s or degrees).
+#[derive(Clone, Copy, Debug)]
+struct Axis {
+    lo: f64,
+    hi: f64,
+    step: f64,
+    edge_tol: f64,
+    root_xtol: f64,
+    min_xtol: f64,
+}
+
+impl Axis {
+    fn clamp(&self, x: f64) -> f64 {
+        x.clamp(self.lo, self.hi)
+    }
+}
+
+/// A 1-D objective: `Ok(None)` for an infeasible point.
+type Probe<'a> = dyn FnMut(f64) -> Result<Option<f64>> + 'a;
+
+/// Remembers every point evaluated (the solvers revisit their bracket ends, and the solution's
+/// flight is wanted at the end).
+struct Memo<T> {
+    seen: RefCell<Vec<(u64, Option<T>)>>,
+}
+
+impl<T: Clone> Memo<T> {
+    fn new() -> Self {
+        Memo {
+            seen: RefCell::new(Vec::new()),
+        }
+    }
+    fn get(&self, x: f64, f: impl FnOnce(f64) -> Result<Option<T>>) -> Result<Option<T>> {
+        let bits = x.to_bits();
+        if let Some((_, v)) = self.seen.borrow().iter().find(|(b, _)| *b == bits) {
+            return Ok(v.clone());
+        }
+        let v = f(x)?;
+        self.seen.borrow_mut().push((bits, v.clone()));
+        Ok(v)
+    }
+}
+
+/// What a search saw, for the no-solution message.
+#[derive(Clone, Copy, Debug)]
+struct Seen {
+    x: (f64, f64),
+    v: (f64, f64),
+    infeasible: usize,
+}
+
+impl Seen {
+    fn new() -> Self {
+        Seen {
+            x: (f64::INFINITY, f64::NEG_INFINITY),
+            v: (f64::INFINITY, f64::NEG_INFINITY),
+            infeasible: 0,
+        }
+    }
+    fn note(&mut self, x: f64, v: Option<f64>) {
+        match v {
+            Some(v) => {
+                self.x = (self.x.0.min(x), self.x.1.max(x));
+                self.v = (self.v.0.min(v), self.v.1.max(v));
+            }
+            None => self.infeasible += 1,
+        }
+    }
+    fn feasible(&self) -> bool {
+        self.x.0 <= self.x.1
+    }
+}
+
+fn opposite(a: f64, b: f64) -> bool {
+    (a > 0.0) != (b > 0.0)
+}
+
+/// |x| < tol, false for NaN.
+fn within(x: f64, tol: f64) -> bool {
+    x.abs() < tol
+}
+
+fn is_zero(a: f64) -> bool {
+    a.abs() <= 0.0
+}
+
+/// A feasible point `(x, g(x))` and the nearest infeasible points `[below, above]` it.
+type Feasible = (f64, f64, [Option<f64>; 2]);
+
+/// The first feasible point from `start` (itself, else outward with doubling steps, downward
+/// first), and the nearest infeasible points found above and below it.
+fn feasible_start(p: &mut Probe<'_>, start: f64, axis: &Axis) -> Result<Option<Feasible>> {
+    if let Some(g) = p(start)? {
+        return Ok(Some((start, g, [None, None])));
+    }
+    for dir in [-1.0, 1.0] {
+        let mut step = axis.step;
+        let mut wall = start;
+        loop {
+            let x = axis.clamp(wall + dir * step);
+            if (x - wall).abs() < axis.edge_tol {
+                break;
+            }
+            match p(x)? {
+                Some(g) => {
+                    // walls = [below, above]: the last infeasible point lies back toward start.
+                    let walls = if dir > 0.0 {
+                        [Some(wall), None]
+                    } else {
+                        [None, Some(wall)]
+                    };
+                    return Ok(Some((x, g, walls)));
+                }
+                None => wall = x,
+            }
+            step *= 2.0;
+        }
+    }
+    Ok(None)
+}
+
+/// One side of an outward search.
+struct Side {
+    dir: f64,
+    last: (f64, f64),
+    wall: Option<f64>,
+    step: f64,
+    done: bool,
+}
+
+/// Outward search from `(x0, g0)` along `dirs` (+1 up, −1 down) for neighbouring feasible points
+/// where `g` changes sign; steps double while feasible and bisect toward an infeasible wall.
+/// When both directions are allowed, the search goes on where the last |g| is smaller.
+fn bracket_sign_change(
+    p: &mut Probe<'_>,
+    (x0, g0): (f64, f64),
+    axis: &Axis,
+    dirs: &[f64],
+    walls: [Option<f64>; 2],
+) -> Result<Option<(f64, f64)>> {
+    if is_zero(g0) {
+        return Ok(Some((x0, x0)));
+    }
+    let mut sides: Vec<Side> = dirs
+        .iter()
+        .map(|&dir| Side {
+            dir,
+            last: (x0, g0),
+            wall: if dir > 0.0 { walls[1] } else { walls[0] },
+            step: axis.step,
+            done: false,
+        })
+        .collect();
+    loop {
+        let Some(s) = sides
+            .iter_mut()
+            .filter(|s| !s.done)
+            .min_by(|a, b| a.last.1.abs().total_cmp(&b.last.1.abs()))
+        else {
+            return Ok(None);
+        };
+        let limit = if s.dir > 0.0 { axis.hi } else { axis.lo };
+        let mut x = axis.clamp(s.last.0 + s.dir * s.step);
+        if let Some(w) = s.wall {
+            if (x - w) * s.dir >= 0.0 {
+                x = 0.5 * (s.last.0 + w);
+            }
+            if (w - s.last.0).abs() < axis.edge_tol {
+                s.done = true;
+                continue;
+            }
+        }
+        if (x - s.last.0).abs() < 0.5 * axis.edge_tol {
+            s.done = true;
+            continue;
+        }
+        match p(x)? {
+            None => s.wall = Some(x),
+            Some(g) => {
+                if is_zero(g) {
+                    return Ok(Some((x, x)));
+                }
+                if opposite(g, s.last.1) {
+                    let (a, b) = (s.last.0.min(x), s.last.0.max(x));
+                    return Ok(Some((a, b)));
+                }
+                s.last = (x, g);
+                s.step *= 2.0;
+                if (limit - x).abs() < 0.5 * axis.edge_tol {
+                    s.done = true;
+                }
+            }
+        }
+    }
+}
+
+/// Brent–Dekker on a bracket found by [`bracket_sign_change`].
+fn solve_bracket(p: &mut Probe<'_>, (a, b): (f64, f64), xtol: f64) -> Result<f64> {
+    if a.to_bits() == b.to_bits() {
+        return Ok(a);
+    }
+    root(
+        |x| {
+            p(x)?.ok_or_else(|| {
+                Error::Flight(format!(
+                    "the flight at {x} impacts before last burnout although both ends of the \
+                     bracket [{a}, {b}] reach it"
+                ))
+            })
+        },
+        a,
+        b,
+        xtol,
+    )
+}
+
+/// The minimum of `f` (infeasible = +∞) near `start`: a downhill walk with doubling steps
+/// until `f` rises brackets it, Brent's minimisation finishes it. `None` if nothing is feasible.
+fn solve_min(p: &mut Probe<'_>, start: f64, axis: &Axis) -> Result<Option<f64>> {
+    let Some((x0, f0, _)) = feasible_start(p, start, axis)? else {
+        return Ok(None);
+    };
+    let mut value = |x: f64| -> Result<f64> { Ok(p(x)?.unwrap_or(f64::INFINITY)) };
+    let h = axis.step;
+    let up = axis.clamp(x0 + h);
+    let f_up = value(up)?;
+    // Downhill from x0 toward the lower neighbour.
+    let (dir, mut b, mut fb) = if f_up < f0 {
+        (1.0, up, f_up)
+    } else {
+        let down = axis.clamp(x0 - h);
+        let f_down = value(down)?;
+        if f_down < f0 {
+            (-1.0, down, f_down)
+        } else {
+            // x0 is lower than both neighbours: they bracket the minimum.
+            return Ok(Some(minimise(&mut value, down, up, axis.min_xtol)?.0));
+        }
+    };
+    let mut a = x0;
+    let mut step = 2.0 * h;
+    let limit = if dir > 0.0 { axis.hi } else { axis.lo };
+    let (lo, hi) = loop {
+        if (limit - b).abs() < 0.5 * axis.min_xtol {
+            // Still falling at the bound: the minimum is there.
+            break (a.min(b), a.max(b));
+        }
+        let c = axis.clamp(b + dir * step);
+        let fc = value(c)?;
+        if fc >= fb {
+            break (a.min(c), a.max(c));
+        }
+        (a, b, fb) = (b, c, fc);
+        step *= 2.0;
+    };
+    let (x, _) = minimise(&mut value, lo, hi, axis.min_xtol)?;
+    Ok(Some(x))
+}
+
+/// Whether a target sits above a maximum or below a minimum.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Extremum {
+    Max,
+    Min,
+}
+
+/// Outcome of a target search beside an extremum.
+enum Target {
+    Solved(f64),
+    /// The extremum (x, q) lies on the wrong side of the target.
+    Unreachable(f64, f64),
+    /// The extremum is fine but no feasible crossing was found on either side.
+    NotFound,
+    /// Nothing feasible at all.
+    Infeasible,
+}
+
+/// `q(x) = q_target` beside the extremum of `q`: the extremum first (searched from `from`),
+/// then the root on the side of it where `prefer` lies (then the other side).
+fn solve_target(
+    q: &mut Probe<'_>,
+    q_target: f64,
+    kind: Extremum,
+    (from, prefer): (f64, f64),
+    axis: &Axis,
+) -> Result<Target> {
+    let sign = match kind {
+        Extremum::Max => -1.0,
+        Extremum::Min => 1.0,
+    };
+    let Some(xe) = solve_min(&mut |x| Ok(q(x)?.map(|v| sign * v)), from, axis)? else {
+        return Ok(Target::Infeasible);
+    };
+    let Some(qe) = q(xe)? else {
+        return Ok(Target::Infeasible);
+    };
+    if sign * (q_target - qe) < 0.0 {
+        return Ok(Target::Unreachable(xe, qe));
+    }
+    let mut g = |x: f64| -> Result<Option<f64>> { Ok(q(x)?.map(|v| v - q_target)) };
+    let order = if prefer >= xe {
+        [1.0, -1.0]
+    } else {
+        [-1.0, 1.0]
+    };
+    for dir in order {
+        if let Some(br) = bracket_sign_change(&mut g, (xe, qe - q_target), axis, &[dir], [None; 2])?
+        {
+            return Ok(Target::Solved(solve_bracket(&mut g, br, axis.root_xtol)?));
+        }
+    }
+    Ok(Target::NotFound)
+}
+
+/// What one rule measures on a flight.
+fn fpa_rad(f: &Flight, inertial: bool) -> f64 {
+    if inertial {
+        f.burnout.flight_path_angle_inertial_rad()
+    } else {
+        f.burnout.flight_path_angle_rad()
+    }
+}
+
+fn perigee_m(f: &Flight) -> f64 {
+    f.elements.perigee_altitude_m()
+}
+
+/// −1/r_apogee, continuous through e = 1 (an unbound orbit gives ≥ 0, above every bound one).
+fn neg_inv_apogee(f: &Flight) -> f64 {
+    let el = &f.elements;
+    -(1.0 - el.eccentricity) / (el.perigee_radius_m * (1.0 + el.eccentricity))
+}
+
+fn neg_inv_radius(altitude_m: f64) -> f64 {
+    -1.0 / (R_EARTH_M + altitude_m)
+}
+
+fn apogee_km_of_neg_inv(q: f64) -> String {
+    if q >= 0.0 {
+        "unbound".into()
+    } else {
+        format!("{:.3} km", (-1.0 / q - R_EARTH_M) / 1e3)
+    }
+}
+
+/// The search's shared context: the base mission and the flight counter.
+struct Ctx<'m> {
+    mission: &'m Mission,
+    stage: usize,
+    formulation: Formulation,
+    count: Cell<usize>,
+    delay_axis: Axis,
+}
+
+impl Ctx<'_> {
+    /// Flies to last burnout; `None` when the flight ends first (infeasible).
+    fn fly(&self, delay_s: f64, elevation_deg: f64) -> Result<Option<Flight>> {
+        self.count.set(self.count.get() + 1);
+        let mut m = self.mission.clone();
+        m.vehicle.stages[self.stage].ignition_delay_s = delay_s;
+        m.elevation_rad = elevation_deg.to_radians();
+        let sim = Simulation::new(m);
+        match sim.fly(&FlyOptions {
+            formulation: self.formulation,
+            until: Until::Burnout,
+            sample_dt_s: None,
+            track_extrema: false,
+        }) {
+            Ok(f) => Ok(Some(f)),
+            Err(Error::Flight(_)) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+
+    fn no_solution(&self, what: String) -> Error {
+        Error::Flight(format!(
+            "{}: no stage-{} ignition delay {what}",
+            self.mission.name,
+            self.stage + 1
+        ))
+    }
+
+    /// Solves the delay at a fixed elevation: (delay, flight at it).
+    fn solve_delay(&self, rule: &Rule, start: f64, elevation_deg: f64) -> Result<(f64, Flight)> {
+        let memo: Memo<Flight> = Memo::new();
+        let seen = RefCell::new(Seen::new());
+        let axis = self.delay_axis;
+        let flight_at = |d: f64| memo.get(d, |d| self.fly(d, elevation_deg));
+        let measure = |d: f64, m: &dyn Fn(&Flight) -> f64| -> Result<Option<f64>> {
+            let v = flight_at(d)?.map(|f| m(&f));
+            seen.borrow_mut().note(d, v);
+            Ok(v)
+        };
+        let at_elevation = if (elevation_deg - self.mission.elevation_rad.to_degrees()).abs() > 0.0
+        {
+            format!(" at launch elevation {elevation_deg:.6}°")
+        } else {
+            String::new()
+        };
+        let infeasible_note = |s: &Seen| {
+            if s.infeasible > 0 {
+                format!(
+                    " ({} of the flights tried impacted before last burnout)",
+                    s.infeasible
+                )
+            } else {
+                String::new()
+            }
+        };
+        let solved = match *rule {
+            Rule::FlightPathAngle | Rule::FlightPathAngleInertial => {
+                let inertial = matches!(rule, Rule::FlightPathAngleInertial);
+                let mut g = |d: f64| measure(d, &|f: &Flight| fpa_rad(f, inertial));
+                let frame = if inertial { "inertial" } else { "relative" };
+                let Some((x0, g0, walls)) = feasible_start(&mut g, start, &axis)? else {
+                    return Err(self.no_solution(format!(
+                        "in [0, {}] s reaches last burnout{at_elevation}",
+                        axis.hi
+                    )));
+                };
+                let br = bracket_sign_change(&mut g, (x0, g0), &axis, &[1.0, -1.0], walls)?;
+                let Some(br) = br else {
+                    let s = *seen.borrow();
+                    return Err(self.no_solution(format!(
+                        "gives a {frame} flight-path angle of 0 at last burnout{at_elevation}: \
+                         over the delays tried, {:.3}–{:.3} s, it stays between {:.4}° and \
+                         {:.4}°{}",
+                        s.x.0,
+                        s.x.1,
+                        s.v.0.to_degrees(),
+                        s.v.1.to_degrees(),
+                        infeasible_note(&s)
+                    )));
+                };
+                let d = solve_bracket(&mut g, br, axis.root_xtol)?;
+                let res = g(d)?.unwrap_or(f64::NAN);
+                // A sign change without a root (a jump) would leave a residual.
+                if !within(res, 1e-6) {
+                    return Err(self.no_solution(format!(
+                        "gives a {frame} flight-path angle of 0{at_elevation}: it jumps across 0 \
+                         at {d} s (residual {:.3e}°)",
+                        res.to_degrees()
+                    )));
+                }
+                d
+            }
+            Rule::MaxPerigee => {
+                let mut f = |d: f64| measure(d, &|f: &Flight| -perigee_m(f));
+                match solve_min(&mut f, start, &axis)? {
+                    Some(d) => d,
+                    None => {
+                        return Err(self.no_solution(format!(
+                            "in [0, {}] s reaches last burnout{at_elevation}",
+                            axis.hi
+                        )))
+                    }
+                }
+            }
+            Rule::PerigeeAltitude(h) => {
+                let mut q = |d: f64| measure(d, &perigee_m);
+                match solve_target(&mut q, h, Extremum::Max, (start, start), &axis)? {
+                    Target::Solved(d) => {
+                        let res = q(d)?.unwrap_or(f64::NAN) - h;
+                        if !within(res, 1.0) {
+                            return Err(self.no_solution(format!(
+                                "gives a perigee of {:.3} km{at_elevation}: the perigee jumps \
+                                 across it at {d} s (residual {res:.3} m)",
+                                h / 1e3
+                            )));
+                        }
+                        d
+                    }
+                    Target::Unreachable(x, q) => {
+                        return Err(self.no_solution(format!(
+                            "gives an osculating perigee of {:.3} km at last burnout\
+                             {at_elevation}: the highest reachable is {:.3} km, at a delay of \
+                             {x:.4} s",
+                            h / 1e3,
+                            q / 1e3
+                        )))
+                    }
+                    Target::NotFound | Target::Infeasible => {
+                        let s = *seen.borrow();
+                        return Err(self.no_solution(format!(
+                            "gives an osculating perigee of {:.3} km at last burnout\
+                             {at_elevation}: over the delays tried, {:.3}–{:.3} s, it stays \
+                             between {:.3} and {:.3} km{}",
+                            h / 1e3,
+                            s.x.0,
+                            s.x.1,
+                            s.v.0 / 1e3,
+                            s.v.1 / 1e3,
+                            infeasible_note(&s)
+                        )));
+                    }
+                }
+            }
+            Rule::ApogeeAltitude(h) => {
+                // The apogee is also low on the suborbital branches (a near-vertical or a
+                // falling burnout): look for its minimum from the insertion, the perigee's
+                // maximum, not from an arbitrary start.
+                let mut neg_hp = |d: f64| measure(d, &|f: &Flight| -perigee_m(f));
+                let from = solve_min(&mut neg_hp, start, &axis)?.unwrap_or(start);
+                *seen.borrow_mut() = Seen::new();
+                let mut q = |d: f64| measure(d, &neg_inv_apogee);
+                let qt = neg_inv_radius(h);
+                match solve_target(&mut q, qt, Extremum::Min, (from, start), &axis)? {
+                    Target::Solved(d) => {
+                        let res = q(d)?.unwrap_or(f64::NAN) - qt;
+                        // 1 m in apogee radius is ≈ 2.2e-14 m⁻¹ in −1/r at 6800 km.
+                        if !within(res, 1.0 / (R_EARTH_M + h).powi(2)) {
+                            return Err(self.no_solution(format!(
+                                "gives an apogee of {:.3} km{at_elevation}: the apogee jumps \
+                                 across it at {d} s",
+                                h / 1e3
+                            )));
+                        }
+                        d
+                    }
+                    Target::Unreachable(x, q) => {
+                        return Err(self.no_solution(format!(
+                            "gives an osculating apogee of {:.3} km at last burnout\
+                             {at_elevation}: the lowest reachable is {}, at a delay of {x:.4} s",
+                            h / 1e3,
+                            apogee_km_of_neg_inv(q)
+                        )))
+                    }
+                    Target::NotFound | Target::Infeasible => {
+                        let s = *seen.borrow();
+                        return Err(self.no_solution(format!(
+                            "gives an osculating apogee of {:.3} km at last burnout\
+                             {at_elevation}: over the delays tried, {:.3}–{:.3} s, it stays \
+                             between {} and {}{}",
+                            h / 1e3,
+                            s.x.0,
+                            s.x.1,
+                            apogee_km_of_neg_inv(s.v.0),
+                            apogee_km_of_neg_inv(s.v.1),
+                            infeasible_note(&s)
+                        )));
+                    }
+                }
+            }
+        };
+        if !seen.borrow().feasible() {
+            return Err(self.no_solution(format!(
+                "in [0, {}] s reaches last burnout{at_elevation}",
+                axis.hi
+            )));
+        }
+        let flight = flight_at(solved)?.ok_or_else(|| {
+            self.no_solution(format!(
+                "was found: the solution {solved} s impacts before last burnout"
+            ))
+        })?;
+        Ok((solved, flight))
+    }
+
+    /// Solves elevation and delay: (elevation in degrees, delay, flight).
+    fn solve_with_elevation(
+        &self,
+        rule: &Rule,
+        start_delay: f64,
+        start_elevation: f64,
+    ) -> Result<(f64, f64, Flight)> {
+        let inner_rule = match rule {
+            Rule::FlightPathAngleInertial => Rule::FlightPathAngleInertial,
+            Rule::MaxPerigee => Rule::MaxPerigee,
+            _ => Rule::FlightPathAngle,
+        };
+        let axis = Axis {
+            lo: ELEVATION_MIN_DEG,
+            hi: 90.0,
+            step: ELEVATION_STEP_DEG,
+            edge_tol: 1e-3,
+            root_xtol: ELEVATION_XTOL_DEG,
+            min_xtol: ELEVATION_MIN_XTOL_DEG,
+        };
+        let memo: Memo<(f64, Flight)> = Memo::new();
+        let warm = Cell::new(start_delay);
+        let seen = RefCell::new(Seen::new());
+        let inner = |e: f64| {
+            memo.get(e, |e| match self.solve_delay(&inner_rule, warm.get(), e) {
+                Ok((d, f)) => {
+                    warm.set(d);
+                    Ok(Some((d, f)))
+                }
+                Err(Error::Flight(_)) => Ok(None),
+                Err(err) => Err(err),
+            })
+        };
+        let measure = |e: f64, m: &dyn Fn(&Flight) -> f64| -> Result<Option<f64>> {
+            let v = inner(e)?.map(|(_, f)| m(&f));
+            seen.borrow_mut().note(e, v);
+            Ok(v)
+        };
+        let what = format!("({} for each elevation)", inner_rule.describe());
+        let none = |msg: String| -> Error {
+            Error::Flight(format!(
+                "{}: no launch elevation and stage-{} ignition delay {msg} {what}",
+                self.mission.name,
+                self.stage + 1
+            ))
+        };
+        let e = match *rule {
+            Rule::FlightPathAngle | Rule::FlightPathAngleInertial | Rule::MaxPerigee => {
+                let mut f = |e: f64| measure(e, &|f: &Flight| -perigee_m(f));
+                solve_min(&mut f, start_elevation, &axis)?.ok_or_else(|| {
+                    none(format!(
+                        "in [{ELEVATION_MIN_DEG}°, 90°] reaches last burnout"
+                    ))
+                })?
+            }
+            Rule::PerigeeAltitude(h) => {
+                let mut q = |e: f64| measure(e, &perigee_m);
+                let se = start_elevation;
+                match solve_target(&mut q, h, Extremum::Max, (se, se), &axis)? {
+                    Target::Solved(e) => e,
+                    Target::Unreachable(x, q) => {
+                        return Err(none(format!(
+                            "gives an osculating perigee of {:.3} km: the highest reachable is \
+                             {:.3} km, at an elevation of {x:.4}°",
+                            h / 1e3,
+                            q / 1e3
+                        )))
+                    }
+                    Target::NotFound | Target::Infeasible => {
+                        return Err(none(format!(
+                            "gives an osculating perigee of {:.3} km",
+                            h / 1e3
+                        )))
+                    }
+                }
+            }
+            Rule::ApogeeAltitude(h) => {
+                let qt = neg_inv_radius(h);
+                let mut g = |e: f64| Ok(measure(e, &neg_inv_apogee)?.map(|v| v - qt));
+                let br = match feasible_start(&mut g, start_elevation, &axis)? {
+                    Some((x0, g0, walls)) => {
+                        bracket_sign_change(&mut g, (x0, g0), &axis, &[1.0, -1.0], walls)?
+                    }
+                    None => None,
+                };
+                match br {
+                    Some(br) => solve_bracket(&mut g, br, axis.root_xtol)?,
+                    None => {
+                        let s = *seen.borrow();
+                        return Err(none(format!(
+                            "gives an osculating apogee of {:.3} km: over the elevations \
+                             tried, {:.3}–{:.3}°, it stays between {} and {}",
+                            h / 1e3,
+                            s.x.0,
+                            s.x.1,
+                            apogee_km_of_neg_inv(s.v.0),
+                            apogee_km_of_neg_inv(s.v.1)
+                        )));
+                    }
+                }
+            }
+        };
+        let (d, f) = inner(e)?.ok_or_else(|| {
+            none(format!(
+                "was found: the inner solve fails at the solved elevation {e}°"
+            ))
+        })?;
+        Ok((e, d, f))
+    }
+}
