@@ -1,0 +1,268 @@
+//! Insertion tuning (`vsb::tune`): each solution is checked against the definition of what was
+//! solved (a root, a maximum, a hit target) by flying the mission again, never against the
+//! thesis's printed 48 s.
+
+use std::path::{Path, PathBuf};
+use vsb::sim::{Flight, FlyOptions, Simulation, Until};
+use vsb::tune::{self, Options, Rule};
+use vsb::{Error, Mission};
+
+fn mission_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("missions")
+        .join(name)
+}
+
+fn vsb30_3() -> Mission {
+    Mission::load(&mission_path("vsb30-3.toml")).unwrap()
+}
+
+/// Flies `m` to last burnout with its last stage's ignition delay set to `delay_s`.
+fn fly_with_delay(m: &Mission, delay_s: f64) -> Flight {
+    let mut m = m.clone();
+    let last = m.vehicle.stages.len() - 1;
+    m.vehicle.stages[last].ignition_delay_s = delay_s;
+    fly(m)
+}
+
+fn fly(m: Mission) -> Flight {
+    Simulation::new(m)
+        .fly(&FlyOptions {
+            until: Until::Burnout,
+            ..Default::default()
+        })
+        .unwrap()
+}
+
+#[test]
+fn root_fpa_zero_at_solved_delay() {
+    let t = tune::solve_ignition_delay(&vsb30_3(), &Rule::FlightPathAngle).unwrap();
+    // Oracle: definition of the root — re-flying the solved delay gives φ_bo = 0 (|φ| < 1e-6°).
+    let phi = fly_with_delay(&vsb30_3(), t.ignition_delay_s)
+        .burnout
+        .flight_path_angle_rad()
+        .to_degrees();
+    assert!(
+        phi.abs() < 1e-6,
+        "φ_bo = {phi}° at {} s",
+        t.ignition_delay_s
+    );
+    assert!(t.flight_path_angle_deg.abs() < 1e-6);
+    assert!(t.elevation_deg.is_none());
+    assert!((t.nominal_ignition_delay_s - 48.0).abs() < 1e-12);
+    assert!(t.evaluations > 2 && t.evaluations < 60, "{}", t.evaluations);
+    // Reported, not asserted against the thesis (MODEL.md §8 expects ≈ 48 s).
+    eprintln!(
+        "VSB-30-3 φ = 0: delay {:.6} s ({:+.6} s from 48 s), perigee {:.3} km, apogee {:.3} km, {} flights",
+        t.ignition_delay_s,
+        t.ignition_delay_s - 48.0,
+        t.elements.perigee_altitude_m() / 1e3,
+        t.elements.apogee_altitude_m() / 1e3,
+        t.evaluations
+    );
+}
+
+#[test]
+fn root_inertial_fpa_zero_at_solved_delay() {
+    let t = tune::solve_ignition_delay(&vsb30_3(), &Rule::FlightPathAngleInertial).unwrap();
+    // Oracle: definition of the root, on the inertial flight-path angle.
+    let phi = fly_with_delay(&vsb30_3(), t.ignition_delay_s)
+        .burnout
+        .flight_path_angle_inertial_rad()
+        .to_degrees();
+    assert!(phi.abs() < 1e-6, "φ_I,bo = {phi}°");
+    // Oracle (geometry): v_rel = v_I − ω×r and ω×r ⊥ r, so both angles share their radial
+    // component and vanish together: the two rules give the same delay.
+    let rel = tune::solve_ignition_delay(&vsb30_3(), &Rule::FlightPathAngle).unwrap();
+    assert!((t.ignition_delay_s - rel.ignition_delay_s).abs() < 1e-6);
+}
+
+#[test]
+fn max_perigee_is_a_maximum() {
+    let m = vsb30_3();
+    let t = tune::solve_ignition_delay(&m, &Rule::MaxPerigee).unwrap();
+    let hp = t.elements.perigee_altitude_m();
+    // Oracle: definition of a maximum — the perigee 0.5 s either side is lower.
+    for d in [t.ignition_delay_s - 0.5, t.ignition_delay_s + 0.5] {
+        let other = fly_with_delay(&m, d).elements.perigee_altitude_m();
+        assert!(
+            other < hp,
+            "perigee {other} m at {d} s ≥ {hp} m at the maximum"
+        );
+    }
+    // Oracle: the maximum is at least as high as the perigee of the φ = 0 solution.
+    let phi0 = tune::solve_ignition_delay(&m, &Rule::FlightPathAngle).unwrap();
+    assert!(hp >= phi0.elements.perigee_altitude_m());
+    eprintln!(
+        "VSB-30-3 max perigee: delay {:.6} s, perigee {:.3} km, apogee {:.3} km, φ {:.4}°, {} flights",
+        t.ignition_delay_s,
+        hp / 1e3,
+        t.elements.apogee_altitude_m() / 1e3,
+        t.flight_path_angle_deg,
+        t.evaluations
+    );
+}
+
+#[test]
+fn target_perigee_hit_within_10_m() {
+    let m = vsb30_3();
+    let target_m = 250e3;
+    let t = tune::solve_ignition_delay(&m, &Rule::PerigeeAltitude(target_m)).unwrap();
+    // Oracle: definition of the target — re-flown perigee within 10 m of 250 km.
+    let hp = fly_with_delay(&m, t.ignition_delay_s)
+        .elements
+        .perigee_altitude_m();
+    assert!((hp - target_m).abs() < 10.0, "perigee {hp} m");
+}
+
+#[test]
+fn target_apogee_hit_within_10_m() {
+    let m = vsb30_3();
+    let target_m = 500e3;
+    let t = tune::solve_ignition_delay(&m, &Rule::ApogeeAltitude(target_m)).unwrap();
+    // Oracle: definition of the target — re-flown osculating apogee within 10 m of 500 km.
+    let ha = fly_with_delay(&m, t.ignition_delay_s)
+        .elements
+        .apogee_altitude_m();
+    assert!((ha - target_m).abs() < 10.0, "apogee {ha} m");
+}
+
+#[test]
+fn solution_does_not_depend_on_the_start() {
+    let m = vsb30_3();
+    let from = |s: f64, rule: Rule| {
+        tune::tune(
+            &m,
+            &rule,
+            &Options {
+                start_delay_s: Some(s),
+                ..Default::default()
+            },
+        )
+        .unwrap()
+        .ignition_delay_s
+    };
+    // Oracle: a unique root is found from either side (30 s: φ > 0; 70 s: φ < 0).
+    let (a, b) = (
+        from(30.0, Rule::FlightPathAngle),
+        from(70.0, Rule::FlightPathAngle),
+    );
+    assert!((a - b).abs() < 1e-6, "{a} s from 30 s, {b} s from 70 s");
+    // Oracle: a unique maximum, to the minimiser's tolerance (the perigee is flat there).
+    let (a, b) = (from(30.0, Rule::MaxPerigee), from(70.0, Rule::MaxPerigee));
+    assert!((a - b).abs() < 1e-3, "{a} s from 30 s, {b} s from 70 s");
+}
+
+#[test]
+fn unreachable_perigee_is_an_error() {
+    // Oracle: 5000 km is far above any perigee VSB-30-3 can reach (≈ 280 km): no number.
+    let r = tune::solve_ignition_delay(&vsb30_3(), &Rule::PerigeeAltitude(5000e3));
+    match r {
+        Err(Error::Flight(msg)) => assert!(msg.contains("highest reachable"), "{msg}"),
+        other => panic!("expected a Flight error, got {other:?}"),
+    }
+}
+
+#[test]
+fn unreachable_apogee_is_an_error() {
+    // Oracle: the osculating apogee of an orbit is ≥ its burnout altitude (≈ 280 km at φ = 0),
+    // so 300 km is below the lowest apogee an ignition delay can give.
+    let r = tune::solve_ignition_delay(&vsb30_3(), &Rule::ApogeeAltitude(300e3));
+    assert!(matches!(r, Err(Error::Flight(_))), "{r:?}");
+}
+
+#[test]
+fn single_stage_mission_is_invalid() {
+    let mut m = vsb30_3();
+    m.vehicle.stages.truncate(1);
+    // Oracle: the first stage ignites at liftoff, so there is no delay to tune.
+    let r = tune::solve_ignition_delay(&m, &Rule::FlightPathAngle);
+    assert!(matches!(r, Err(Error::Invalid(_))), "{r:?}");
+}
+
+#[test]
+fn written_mission_parses_and_flies_to_the_solved_fpa() {
+    let path = mission_path("vsb30-3.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let m = Mission::parse(&text, Some(&path)).unwrap();
+    let t = tune::solve_ignition_delay(&m, &Rule::FlightPathAngle).unwrap();
+    let out = tune::tuned_mission_text(&text, &t).unwrap();
+    // Oracle: comments survive the rewrite.
+    assert!(out.contains("# t_i3, found by the thesis by trial and error"));
+    assert!(out.contains("# VSB-30-3: the thesis's proposed CubeSat launcher"));
+    let back = Mission::parse(&out, None).unwrap();
+    let last = back.vehicle.stages.len() - 1;
+    // Oracle: the value is written in full precision (shortest round-trip form).
+    assert_eq!(
+        back.vehicle.stages[last].ignition_delay_s.to_bits(),
+        t.ignition_delay_s.to_bits()
+    );
+    // Oracle: definition of the root, on the rewritten file.
+    let phi = fly(back).burnout.flight_path_angle_rad().to_degrees();
+    assert!(phi.abs() < 1e-6, "φ_bo = {phi}°");
+    // Only that line changed.
+    let changed: Vec<_> = text
+        .lines()
+        .zip(out.lines())
+        .filter(|(a, b)| a != b)
+        .collect();
+    assert_eq!(changed.len(), 1, "{changed:?}");
+    assert_eq!(text.lines().count(), out.lines().count());
+}
+
+#[test]
+fn elevation_and_delay_maximise_perigee_at_zero_fpa() {
+    let m = vsb30_3();
+    let t = tune::tune(
+        &m,
+        &Rule::FlightPathAngle,
+        &Options {
+            also_elevation: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let e = t.elevation_deg.expect("elevation solved");
+    // Oracle: definition of the inner root, re-flown with both solved values.
+    let mut m2 = m.clone();
+    m2.elevation_rad = e.to_radians();
+    let f = fly_with_delay(&m2, t.ignition_delay_s);
+    assert!(f.burnout.flight_path_angle_rad().to_degrees().abs() < 1e-6);
+    let hp = f.elements.perigee_altitude_m();
+    // Oracle: definition of the outer maximum — at ±0.5° (each with its own φ = 0 delay) the
+    // perigee is lower.
+    for de in [-0.5, 0.5] {
+        let mut m3 = m.clone();
+        m3.elevation_rad = (e + de).to_radians();
+        let other = tune::solve_ignition_delay(&m3, &Rule::FlightPathAngle).unwrap();
+        assert!(other.elements.perigee_altitude_m() < hp, "at {}°", e + de);
+    }
+    // The tuned mission carries both values.
+    assert!((t.mission.elevation_rad - e.to_radians()).abs() < 1e-15);
+    let text = std::fs::read_to_string(mission_path("vsb30-3.toml")).unwrap();
+    let back = Mission::parse(&tune::tuned_mission_text(&text, &t).unwrap(), None).unwrap();
+    assert_eq!(back.elevation_rad.to_bits(), e.to_radians().to_bits());
+}
+
+#[test]
+fn tuning_is_thread_safe() {
+    // Oracle: the API is usable from Monte Carlo's worker threads (compile-time check) and
+    // gives the same answer in each.
+    fn is_send_sync<T: Send + Sync>() {}
+    is_send_sync::<Mission>();
+    is_send_sync::<tune::Tuned>();
+    let m = vsb30_3();
+    let d: Vec<f64> = std::thread::scope(|s| {
+        let h: Vec<_> = (0..2)
+            .map(|_| {
+                s.spawn(|| {
+                    tune::solve_ignition_delay(&m, &Rule::FlightPathAngle)
+                        .unwrap()
+                        .ignition_delay_s
+                })
+            })
+            .collect();
+        h.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    assert_eq!(d[0].to_bits(), d[1].to_bits());
+}
