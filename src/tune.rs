@@ -273,6 +273,10 @@ pub fn tuned_mission_text(original: &str, tuned: &Tuned) -> Result<String> {
         Rule::MaxPerigee => "max-perigee".to_string(),
         Rule::PerigeeAltitude(h) => format!("perigee-km={}", h / 1e3),
         Rule::ApogeeAltitude(h) => format!("apogee-km={}", h / 1e3),
+    } + if tuned.elevation_deg.is_some() {
+        " --also-elevation"
+    } else {
+        ""
     };
     let stages = doc
         .get_mut("stage")
@@ -313,7 +317,7 @@ pub fn tuned_mission_text(original: &str, tuned: &Tuned) -> Result<String> {
             "elevation_deg",
             e,
             &format!(
-                "vsb tune --target {why} --also-elevation: was {}",
+                "vsb tune --target {why}: was {}",
                 tuned.nominal_elevation_deg
             ),
         )?;
