@@ -266,3 +266,113 @@ fn tuning_is_thread_safe() {
     });
     assert_eq!(d[0].to_bits(), d[1].to_bits());
 }
+
+// Black-box tests of `vsb tune` (the subcommand is wired in `src/cli/mod.rs`).
+
+fn vsb(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_vsb"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run vsb")
+}
+
+fn json_of(o: &std::process::Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("stdout is one JSON object")
+}
+
+#[test]
+fn cli_tune_json_contract() {
+    let j = json_of(&vsb(&["tune", "missions/vsb30-3.toml", "--json"]));
+    // Oracle: issue 5's contract — φ at last burnout ≈ 0 within 0.01°.
+    assert!(j["flight_path_angle_deg"].as_f64().unwrap().abs() < 0.01);
+    assert!(j["ignition_delay_s"].as_f64().is_some());
+    assert!(j["flight_path_angle_inertial_deg"].as_f64().is_some());
+    assert_eq!(j["nominal_ignition_delay_s"].as_f64(), Some(48.0));
+    assert!(j["evaluations"].as_u64().unwrap() > 0);
+    assert!(j.get("elevation_deg").is_none(), "elevation not tuned");
+    // Oracle: `orbit` has exactly the keys of `vsb run --json`'s `orbit`.
+    let run = json_of(&vsb(&[
+        "run",
+        "missions/vsb30-3.toml",
+        "--json",
+        "--until",
+        "burnout",
+    ]));
+    let keys = |v: &serde_json::Value| {
+        let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+        k.sort();
+        k
+    };
+    assert_eq!(keys(&j["orbit"]), keys(&run["orbit"]));
+    let j = json_of(&vsb(&[
+        "tune",
+        "missions/vsb30-3.toml",
+        "--json",
+        "--target",
+        "max-perigee",
+        "--also-elevation",
+    ]));
+    assert!(j["elevation_deg"].as_f64().is_some());
+}
+
+#[test]
+fn cli_tune_bad_target_is_exit_2() {
+    let o = vsb(&[
+        "tune",
+        "missions/vsb30-3.toml",
+        "--target",
+        "perigee-km=abc",
+    ]);
+    // Oracle: bad flags are input errors (exit 2) naming the flag.
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--target"));
+    assert!(o.stdout.is_empty());
+}
+
+#[test]
+fn cli_tune_unreachable_is_exit_1_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tuned.toml");
+    let o = vsb(&[
+        "tune",
+        "missions/vsb30-3.toml",
+        "--target",
+        "perigee-km=5000",
+        "--write",
+        out.to_str().unwrap(),
+    ]);
+    // Oracle: no solution is a failed run (exit 1) with the reachable maximum, and no file.
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("highest reachable"));
+    assert!(o.stdout.is_empty());
+    assert!(!out.exists());
+}
+
+#[test]
+fn cli_tune_write_flies_to_the_solved_fpa() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tuned.toml");
+    let j = json_of(&vsb(&[
+        "tune",
+        "missions/vsb30-3.toml",
+        "--json",
+        "--write",
+        out.to_str().unwrap(),
+    ]));
+    let run = json_of(&vsb(&[
+        "run",
+        out.to_str().unwrap(),
+        "--json",
+        "--until",
+        "burnout",
+    ]));
+    // Oracle: definition of the root, flown by `vsb run` from the written file.
+    let phi = run["burnout"]["flight_path_angle_deg"].as_f64().unwrap();
+    assert!(phi.abs() < 1e-6, "φ_bo = {phi}°");
+    assert_eq!(
+        run["burnout"]["time_s"].as_f64().map(f64::to_bits),
+        j["burnout"]["time_s"].as_f64().map(f64::to_bits)
+    );
+}
