@@ -21,6 +21,7 @@ fn batch(c: &mut Criterion) {
                 runs: 1000,
                 seed: 1,
                 threads,
+                guided: false,
             };
             b.iter(|| black_box(run_batch(&mission, &spec, &|| {}, &cancel).unwrap()))
         });

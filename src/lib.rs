@@ -28,6 +28,7 @@ pub mod stats;
 pub mod vehicle;
 
 pub mod report;
+pub mod tune;
 
 pub use error::{Error, Result};
 pub use mission::Mission;

@@ -31,6 +31,8 @@ pub struct RunOutput {
     pub burnout_speed_inertial_m_s: f64,
     /// Relative flight-path angle at last burnout, degrees.
     pub burnout_flight_path_angle_deg: f64,
+    /// The last stage's ignition delay the guidance solved, s (guided batches only).
+    pub solved_ignition_delay_s: Option<f64>,
 }
 
 /// One run: its index, its dispersed input values, and its result or failure reason.
@@ -78,8 +80,9 @@ pub fn dispersed_mission(
     }
 }
 
-/// Flies run `index` of `m` to its last burnout.
-pub fn run_one(m: &Mission, seed: u64, index: u64) -> RunRecord {
+/// Flies run `index` of `m` to its last burnout; `guided` re-solves the last stage's
+/// ignition delay for φ = 0 at burnout first (see [`crate::tune`]).
+pub fn run_one(m: &Mission, seed: u64, index: u64, guided: bool) -> RunRecord {
     let (inputs, dm) = match dispersed_mission(m, seed, index) {
         Ok(x) => x,
         Err((inputs, e)) => {
@@ -90,18 +93,23 @@ pub fn run_one(m: &Mission, seed: u64, index: u64) -> RunRecord {
             }
         }
     };
-    let sim = Simulation::new(dm);
-    let opts = FlyOptions {
-        until: Until::Burnout,
-        ..FlyOptions::default()
+    let flown = if guided {
+        crate::tune::solve_ignition_delay(&dm, &crate::tune::Rule::FlightPathAngle)
+            .map(|t| (t.flight, Some(t.ignition_delay_s)))
+    } else {
+        let opts = FlyOptions {
+            until: Until::Burnout,
+            ..FlyOptions::default()
+        };
+        Simulation::new(dm).fly(&opts).map(|f| (f, None))
     };
-    let result = sim
-        .fly(&opts)
-        .map(|f| RunOutput {
+    let result = flown
+        .map(|(f, delay)| RunOutput {
             perigee_altitude_km: f.elements.perigee_altitude_m() / 1e3,
             apogee_altitude_km: f.elements.apogee_altitude_m() / 1e3,
             burnout_speed_inertial_m_s: f.burnout.v_inertial.norm(),
             burnout_flight_path_angle_deg: f.burnout.flight_path_angle_rad().to_degrees(),
+            solved_ignition_delay_s: delay,
         })
         .map_err(|e| e.to_string());
     RunRecord {
@@ -120,6 +128,8 @@ pub struct Batch {
     pub seed: u64,
     /// Worker threads.
     pub threads: usize,
+    /// Re-solve each run's last-stage ignition delay in flight.
+    pub guided: bool,
 }
 
 /// Flies every run of the batch on `threads` workers; `progress` is called once per finished
@@ -141,7 +151,7 @@ pub fn run_batch(
                 if cancel.load(Ordering::Relaxed) {
                     return None;
                 }
-                let r = run_one(m, b.seed, i);
+                let r = run_one(m, b.seed, i, b.guided);
                 progress();
                 Some(r)
             })
@@ -164,6 +174,8 @@ pub struct McSummary {
     pub seed: u64,
     /// Worker threads.
     pub threads: usize,
+    /// Whether each run re-solved its last-stage ignition delay (`--guided`).
+    pub guided: bool,
     /// Runs that failed (their reasons are in the CSV).
     pub failed_runs: u64,
     /// Fraction of all runs whose osculating perigee ≥ the threshold (failures count as not).
@@ -228,6 +240,7 @@ pub fn summarize_batch(
         runs: n,
         seed: b.seed,
         threads: b.threads,
+        guided: b.guided,
         failed_runs: n - ok.len() as u64,
         orbit_fraction: if n > 0 { orbits as f64 / n as f64 } else { 0.0 },
         orbit_fraction_ci95: [lo, hi],
@@ -254,6 +267,7 @@ pub fn runs_csv(m: &Mission, records: &[RunRecord], min_perigee_km: f64) -> Resu
             "apogee_altitude_km",
             "burnout_speed_inertial_m_s",
             "burnout_flight_path_angle_deg",
+            "solved_ignition_delay_s",
             "outcome",
             "error",
         ]
@@ -283,6 +297,11 @@ pub fn runs_csv(m: &Mission, records: &[RunRecord], min_perigee_km: f64) -> Resu
                 row.push(format!("{:.6}", o.burnout_speed_inertial_m_s));
                 row.push(format!("{:.6}", o.burnout_flight_path_angle_deg));
                 row.push(
+                    o.solved_ignition_delay_s
+                        .map(|d| format!("{d:.6}"))
+                        .unwrap_or_default(),
+                );
+                row.push(
                     if o.perigee_altitude_km >= min_perigee_km {
                         "orbit"
                     } else {
@@ -293,7 +312,7 @@ pub fn runs_csv(m: &Mission, records: &[RunRecord], min_perigee_km: f64) -> Resu
                 row.push(String::new());
             }
             Err(e) => {
-                row.extend(["", "", "", ""].map(String::from));
+                row.extend(["", "", "", "", ""].map(String::from));
                 row.push("failed".into());
                 row.push(e.clone());
             }

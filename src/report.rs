@@ -575,8 +575,17 @@ pub fn montecarlo_text(shown: &str, m: &Mission, s: &crate::montecarlo::McSummar
     let _ = writeln!(o, "{} — Monte Carlo ({shown})", s.mission);
     let _ = writeln!(
         o,
-        "runs {}, seed {}, threads {}, failed {}, wall time {:.3} s",
-        s.runs, s.seed, s.threads, s.failed_runs, s.wall_time_s
+        "runs {}, seed {}, threads {}, failed {}, wall time {:.3} s{}",
+        s.runs,
+        s.seed,
+        s.threads,
+        s.failed_runs,
+        s.wall_time_s,
+        if s.guided {
+            "; guided: each run re-solved its last-stage ignition delay for φ = 0"
+        } else {
+            ""
+        }
     );
     if m.dispersions.is_empty() {
         let _ = writeln!(

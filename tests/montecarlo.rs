@@ -23,6 +23,7 @@ fn batch(m: &Mission, runs: u64, seed: u64, threads: usize) -> Vec<vsb::montecar
             runs,
             seed,
             threads,
+            guided: false,
         },
         &|| {},
         &AtomicBool::new(false),
@@ -73,6 +74,7 @@ fn analytic_burnout_speed_spread_under_isp_dispersion() {
             runs: 4000,
             seed: 11,
             threads: 2,
+            guided: false,
         },
         &recs,
         150.0,
@@ -115,7 +117,7 @@ fn reproducible_across_threads_and_replay() {
         runs_csv(&m, &b, 150.0).unwrap()
     );
     for i in [0u64, 17, 299] {
-        assert_eq!(run_one(&m, 5, i), a[i as usize]);
+        assert_eq!(run_one(&m, 5, i, false), a[i as usize]);
     }
     // A different seed gives different draws.
     let c = batch(&m, 3, 6, 1);
@@ -170,6 +172,7 @@ fn failures_are_isolated_and_counted() {
             runs: 600,
             seed: 3,
             threads: 2,
+            guided: false,
         },
         &recs,
         150.0,
@@ -327,4 +330,35 @@ fn cli_bad_dispersion_specs_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     let o = vsb(&["montecarlo", "-n", "0"], d.path());
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn guided_runs_solve_their_own_ignition_delay() {
+    // Oracle: the guidance's definition — every guided run reaches φ = 0 at burnout (the root
+    // the tuner solves to 1e-8 s in delay, i.e. well below 1e-4°), and the same seed's
+    // unguided runs, flying the fixed 48 s, scatter φ by degrees.
+    let m = Mission::parse(&mission_text("vsb30-3.toml"), None).unwrap();
+    let spec = |guided| Batch {
+        runs: 60,
+        seed: 4,
+        threads: 2,
+        guided,
+    };
+    let g = run_batch(&m, &spec(true), &|| {}, &AtomicBool::new(false)).unwrap();
+    let u = run_batch(&m, &spec(false), &|| {}, &AtomicBool::new(false)).unwrap();
+    for r in g.iter().filter_map(|r| r.result.as_ref().ok()) {
+        assert!(r.burnout_flight_path_angle_deg.abs() < 1e-4, "{r:?}");
+        assert!(r.solved_ignition_delay_s.is_some());
+    }
+    let spread = |rs: &[vsb::montecarlo::RunRecord]| {
+        rs.iter()
+            .filter_map(|r| r.result.as_ref().ok())
+            .map(|o| o.burnout_flight_path_angle_deg.abs())
+            .fold(0.0f64, f64::max)
+    };
+    assert!(spread(&u) > 0.5, "unguided φ spread {}", spread(&u));
+    assert_eq!(
+        g[7].inputs, u[7].inputs,
+        "same draws with and without guidance"
+    );
 }

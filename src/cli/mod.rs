@@ -1,6 +1,7 @@
 //! The `vsb` command line: thin argument parsing over the library; all work in [`run`].
 
 pub mod design;
+pub mod tune;
 
 use crate::error::{Error, Result};
 use crate::report::{self, RunJson};
@@ -37,6 +38,9 @@ pub enum Command {
     Sweep(design::SweepArgs),
     /// Fly thousands of dispersed copies of a mission in parallel (default: embedded VSB-30-3).
     Montecarlo(MonteCarloArgs),
+    /// Insertion tuning: the last stage's ignition delay (and optionally the launch elevation)
+    /// for φ = 0 at last burnout, maximal perigee, or a target perigee/apogee.
+    Tune(tune::TuneArgs),
 }
 
 /// The default Monte Carlo mission, compiled in so `vsb montecarlo` works from any directory:
@@ -79,6 +83,11 @@ pub struct MonteCarloArgs {
     /// scatter with the orbit threshold, burnout speed vs flight-path angle.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// In-flight guidance: each dispersed run re-solves its own last-stage ignition delay for
+    /// φ = 0 at burnout (as the SS-520-5 computed its upper-stage ignition time on board),
+    /// with perfect knowledge of its own dispersed state.
+    #[arg(long)]
+    pub guided: bool,
 }
 
 /// `vsb deltav`.
@@ -288,8 +297,13 @@ fn montecarlo(a: &MonteCarloArgs) -> Result<String> {
     }
     if let Some(i) = a.run {
         // Replay one run with the full report.
-        let (inputs, dm) = dispersed_mission(&mission, a.seed, i)
+        let (inputs, mut dm) = dispersed_mission(&mission, a.seed, i)
             .map_err(|(_, e)| Error::Flight(format!("run {i} (seed {}): {e}", a.seed)))?;
+        if a.guided {
+            let tuned =
+                crate::tune::solve_ignition_delay(&dm, &crate::tune::Rule::FlightPathAngle)?;
+            dm = tuned.mission;
+        }
         let mut head = format!("{shown}: run {i} of seed {}\n", a.seed);
         if mission.dispersions.is_empty() {
             head += "no dispersions declared: the run equals the nominal mission\n";
@@ -338,6 +352,7 @@ fn montecarlo(a: &MonteCarloArgs) -> Result<String> {
         runs: a.runs,
         seed: a.seed,
         threads,
+        guided: a.guided,
     };
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
     let show = std::io::stderr().is_terminal();
@@ -411,6 +426,7 @@ pub fn run(cli: Cli) -> Result<String> {
         Command::Mass(a) => design::run_mass(&a).map(|()| String::new()),
         Command::Sweep(a) => design::run_sweep(&a).map(|()| String::new()),
         Command::Montecarlo(a) => montecarlo(&a),
+        Command::Tune(a) => tune::run_tune(&a),
     }
 }
 
