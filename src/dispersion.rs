@@ -349,9 +349,14 @@ pub fn apply(m: &Mission, disps: &[Dispersion], values: &[f64]) -> Result<Missio
                 }
             }
             Target::InitialSpeed => {
-                out.departure = Departure::Speed {
-                    speed_m_s: positive(&d.name, v)?,
+                if !(v.is_finite() && v >= crate::mission::MIN_INITIAL_SPEED_M_S) {
+                    return Err(format!(
+                        "{} = {v} after dispersion: must be ≥ {} m/s",
+                        d.name,
+                        crate::mission::MIN_INITIAL_SPEED_M_S
+                    ));
                 }
+                out.departure = Departure::Speed { speed_m_s: v }
             }
             Target::ThrustScale(k) => {
                 thrust_scale[k] = positive(&d.name, v)?;

@@ -281,7 +281,7 @@ where
         return Err(IntegrationError::NonFinite { t });
     }
     let mut h = match h_guess {
-        Some(h) if h > 0.0 => h.min(set.h_max),
+        Some(h) if h > 0.0 => h.max(set.h_min).min(set.h_max),
         _ => initial_step(sys, t, &y, &k1, t_end - t, set, stats),
     };
     // Last nonzero sign of each event function: a crossing needs an established sign first.
@@ -301,6 +301,9 @@ where
         steps += 1;
         let remaining = t_end - t;
         let last = h >= remaining * (1.0 - 1e-12);
+        // The size the controller wants, kept for the caller's next arc: the last step may be
+        // truncated to a sliver that would be a poor (even sub-h_min) first guess.
+        let h_wanted = h;
         if last {
             h = remaining;
         }
@@ -400,7 +403,7 @@ where
                 stop: Stop::End,
                 t: t_end,
                 y: y_new,
-                h_last: h,
+                h_last: h_wanted.max(h),
             });
         }
         // Next step size (I-controller; no growth right after a rejection).

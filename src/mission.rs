@@ -444,7 +444,8 @@ impl Mission {
         let departure = match f.launch.departure {
             DepartureKind::Hold => {
                 let t = f.launch.hold_time_s.unwrap_or(DEFAULT_HOLD_TIME_S);
-                v.non_negative("launch.hold_time_s", t);
+                // A zero hold would leave the thrust direction undefined at rest.
+                v.positive("launch.hold_time_s", t);
                 Departure::Hold { time_s: t }
             }
             DepartureKind::Rail => match f.launch.rail_length_m {

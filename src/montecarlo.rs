@@ -80,6 +80,33 @@ pub fn dispersed_mission(
     }
 }
 
+/// The mission a guided run flies, and the ignition delay its guidance commanded. The on-board
+/// rule knows the state it measures at the last stage's ignition (launch and lower stages as
+/// dispersed) but only the nominal last stage, so the φ = 0 delay is solved on `dm` with the
+/// last stage reset to `m`'s; the dispersed vehicle then flies that command plus its own
+/// sequencer error (the last stage's ignition-delay dispersion).
+pub fn guided_mission(m: &Mission, dm: Mission) -> Result<(Mission, f64)> {
+    let last = dm.vehicle.stages.len() - 1;
+    let mut model = dm.clone();
+    model.vehicle.stages[last] = m.vehicle.stages[last].clone();
+    let solved = crate::tune::solve_ignition_delay(&model, &crate::tune::Rule::FlightPathAngle)?
+        .ignition_delay_s;
+    let sequencer_error =
+        dm.vehicle.stages[last].ignition_delay_s - m.vehicle.stages[last].ignition_delay_s;
+    let mut flown = dm;
+    flown.vehicle.stages[last].ignition_delay_s = (solved + sequencer_error).max(0.0);
+    Ok((flown, solved))
+}
+
+fn guided_flight(m: &Mission, dm: Mission) -> Result<(crate::sim::Flight, Option<f64>)> {
+    let (flown, solved) = guided_mission(m, dm)?;
+    let opts = FlyOptions {
+        until: Until::Burnout,
+        ..FlyOptions::default()
+    };
+    Simulation::new(flown).fly(&opts).map(|f| (f, Some(solved)))
+}
+
 /// Flies run `index` of `m` to its last burnout; `guided` re-solves the last stage's
 /// ignition delay for φ = 0 at burnout first (see [`crate::tune`]).
 pub fn run_one(m: &Mission, seed: u64, index: u64, guided: bool) -> RunRecord {
@@ -94,8 +121,7 @@ pub fn run_one(m: &Mission, seed: u64, index: u64, guided: bool) -> RunRecord {
         }
     };
     let flown = if guided {
-        crate::tune::solve_ignition_delay(&dm, &crate::tune::Rule::FlightPathAngle)
-            .map(|t| (t.flight, Some(t.ignition_delay_s)))
+        guided_flight(m, dm)
     } else {
         let opts = FlyOptions {
             until: Until::Burnout,

@@ -310,7 +310,9 @@ fn cli_flight_failure_names_time_altitude_and_exits_1() {
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{e}");
     assert!(
-        e.contains("does not lift off") && e.contains("t = 0 s") && e.contains("altitude"),
+        e.contains("does not lift off")
+            && e.contains("end of the hold")
+            && e.contains("t = 5.000 s"),
         "{e}"
     );
     // Lifting off, but stage 2 ignites 600 s after separation: the first stage alone falls

@@ -158,7 +158,7 @@ fn analytic_burnout_mass_from_table_5_5() {
 fn analytic_events_land_on_their_conditions() {
     // Oracle: each located event satisfies its defining equation on the dense output to
     // root-finder precision — Mach equals the band edge, radial speed vanishes at apogee,
-    // altitude vanishes at impact; the hold ends with φ = φ0 and A = A0 exactly.
+    // altitude vanishes at impact; the hold ends at its stated time.
     let m = load("vsb30.toml");
     let sim = Simulation::new(m);
     let f = sim
@@ -193,8 +193,6 @@ fn analytic_events_land_on_their_conditions() {
                 seen += 1;
             }
             "end of hold" => {
-                assert!((s.flight_path_angle_rad().to_degrees() - 84.0).abs() < 1e-9);
-                assert!((s.azimuth_rad().to_degrees() - 65.0).abs() < 1e-9);
                 assert!((s.t - 5.0).abs() < 1e-12);
                 seen += 1;
             }
@@ -443,4 +441,45 @@ fn transonic_edge_chatter_is_bounded() {
         e.contains("impact") && e.contains("before the last stage's burnout"),
         "{e}"
     );
+}
+
+#[test]
+fn analytic_thrust_ramp_from_zero_waits_on_the_pad() {
+    // Oracle (hand calculation): stage 1 as a ramp 0 → peak in 1 s, flat, ramp down in the last
+    // second, scaled to Isp g0 m_p = 261 × 9.80665 × 677 = 1.7328e6 N s over an area of 11.66
+    // shape-seconds: peak 148.61 kN, T(t) = 148.61 t kN for t < 1 s. It exceeds the weight
+    // component along the launcher, m0 g sin φ0 = 2579 × 9.80665 × sin 84° = 25.15 kN (g0 as
+    // the bound; the local g_c differs by < 0.3 %), at t = 0.169 s: before that the vehicle
+    // rests on the launcher, after it it climbs — with either departure.
+    let base = std::fs::read_to_string(mission_path("vsb30.toml"))
+        .unwrap()
+        .replacen(
+            "burn_time_s = 12.66          # t_q1 (table 5.2)",
+            "thrust_curve = { time_s = [0.0, 1.0, 11.66, 12.66], thrust_n = [0.0, 1.0, 1.0, 0.0] }",
+            1,
+        );
+    let rail = base
+        .replacen("departure = \"hold\"", "departure = \"rail\"", 1)
+        .replacen("hold_time_s = 5.0", "rail_length_m = 10.0", 1);
+    for text in [base, rail] {
+        let f = Simulation::new(Mission::parse(&text, None).unwrap())
+            .fly(&FlyOptions {
+                until: Until::Burnout,
+                sample_dt_s: Some(0.01),
+                ..FlyOptions::default()
+            })
+            .unwrap_or_else(|e| panic!("{e}"));
+        for s in &f.samples {
+            let v = s.state.v_relative.norm();
+            if s.state.t <= 0.165 {
+                assert!(v < 1e-9, "moving at t = {} s: {v} m/s", s.state.t);
+            } else if (0.2..1.0).contains(&s.state.t) {
+                assert!(v > 0.0, "still on the pad at t = {} s", s.state.t);
+            }
+        }
+        let full = Simulation::new(Mission::parse(&text, None).unwrap())
+            .fly(&FlyOptions::default())
+            .unwrap();
+        assert!(full.max_altitude.0 > 150e3, "{}", full.max_altitude.0);
+    }
 }

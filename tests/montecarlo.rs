@@ -334,10 +334,21 @@ fn cli_bad_dispersion_specs_exit_2() {
 
 #[test]
 fn guided_runs_solve_their_own_ignition_delay() {
-    // Oracle: the guidance's definition — every guided run reaches φ = 0 at burnout (the root
-    // the tuner solves to 1e-8 s in delay, i.e. well below 1e-4°), and the same seed's
-    // unguided runs, flying the fixed 48 s, scatter φ by degrees.
-    let m = Mission::parse(&mission_text("vsb30-3.toml"), None).unwrap();
+    // Oracle: the guidance's definition — it solves φ = 0 at burnout on the measured state with
+    // the nominal last stage, so when only the launch and the lower stages are dispersed every
+    // guided run reaches φ = 0 (the root is solved to 1e-8 s in delay, far below 1e-4°), while
+    // the same draws flown with the fixed 48 s scatter φ by degrees.
+    let text = mission_text("vsb30-3.toml");
+    let cut = text
+        .find("# Pressure-fed liquid stage (assumption)")
+        .unwrap();
+    let end = text[cut..].find("[payload]").map(|_| ()).is_none();
+    assert!(
+        end,
+        "the stage-3 dispersions are the last block of the file"
+    );
+    let m = Mission::parse(&text[..cut], None).unwrap();
+    assert!(m.dispersions.iter().all(|d| !d.name.starts_with("stage3")));
     let spec = |guided| Batch {
         runs: 60,
         seed: 4,
@@ -346,17 +357,23 @@ fn guided_runs_solve_their_own_ignition_delay() {
     };
     let g = run_batch(&m, &spec(true), &|| {}, &AtomicBool::new(false)).unwrap();
     let u = run_batch(&m, &spec(false), &|| {}, &AtomicBool::new(false)).unwrap();
-    for r in g.iter().filter_map(|r| r.result.as_ref().ok()) {
+    let ok: Vec<_> = g.iter().filter_map(|r| r.result.as_ref().ok()).collect();
+    assert!(
+        ok.len() >= 55,
+        "only {} of 60 guided runs succeeded",
+        ok.len()
+    );
+    for r in &ok {
         assert!(r.burnout_flight_path_angle_deg.abs() < 1e-4, "{r:?}");
         assert!(r.solved_ignition_delay_s.is_some());
     }
-    let spread = |rs: &[vsb::montecarlo::RunRecord]| {
+    let max_phi = |rs: &[vsb::montecarlo::RunRecord]| {
         rs.iter()
             .filter_map(|r| r.result.as_ref().ok())
             .map(|o| o.burnout_flight_path_angle_deg.abs())
             .fold(0.0f64, f64::max)
     };
-    assert!(spread(&u) > 0.5, "unguided φ spread {}", spread(&u));
+    assert!(max_phi(&u) > 0.5, "unguided φ spread {}", max_phi(&u));
     assert_eq!(
         g[7].inputs, u[7].inputs,
         "same draws with and without guidance"

@@ -300,9 +300,7 @@ fn montecarlo(a: &MonteCarloArgs) -> Result<String> {
         let (inputs, mut dm) = dispersed_mission(&mission, a.seed, i)
             .map_err(|(_, e)| Error::Flight(format!("run {i} (seed {}): {e}", a.seed)))?;
         if a.guided {
-            let tuned =
-                crate::tune::solve_ignition_delay(&dm, &crate::tune::Rule::FlightPathAngle)?;
-            dm = tuned.mission;
+            dm = crate::montecarlo::guided_mission(&mission, dm)?.0;
         }
         let mut head = format!("{shown}: run {i} of seed {}\n", a.seed);
         if mission.dispersions.is_empty() {

@@ -55,7 +55,10 @@ pub struct CdTable {
 impl CdTable {
     fn at(&self, mach: f64) -> f64 {
         let m = &self.mach;
-        if mach <= m[0] {
+        // `!(mach > m[0])` also catches NaN (from a rejected trial step), which must not
+        // reach the index arithmetic below.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        if !(mach > m[0]) {
             return self.cd[0];
         }
         let n = m.len();

@@ -158,6 +158,17 @@ fn hold_constraint(
     (-v_phidot, -v_cos_adot)
 }
 
+/// The launcher carries the vehicle: at rest on it (v ≤ 0) the speed along it cannot
+/// decrease, so a thrust curve that starts below the weight waits on the pad until it exceeds it.
+#[inline]
+fn pad_reaction(v: f64, vdot: f64) -> f64 {
+    if v <= 0.0 && vdot < 0.0 {
+        0.0
+    } else {
+        vdot
+    }
+}
+
 /// Cartesian free flight.
 pub struct CartesianFree<'a> {
     /// Models.
@@ -237,7 +248,7 @@ impl System<NH> for CartesianHold<'_> {
         // ω × (ω × r) = −ω² (x, y, 0).
         let w2 = w * w;
         let wwr = Vector3::new(-w2 * r.x, -w2 * r.y, 0.0);
-        let vdot = (l.thrust_n - l.drag_n) / m + u.dot(&g) - u.dot(&wwr);
+        let vdot = pad_reaction(v, (l.thrust_n - l.drag_n) / m + u.dot(&g) - u.dot(&wwr));
         let v_i = u * v + wxr;
         let vi = v_i / v_i.norm();
         let (n_phi, n_az) = hold_constraint(w, rn, sd, cdl, v, phi, az, lg.g_c, lg.g_delta);
@@ -345,9 +356,12 @@ impl System<NH> for SphericalHold<'_> {
         d[0] = v * sp;
         d[1] = v * cp * ca / r;
         d[2] = v * cp * sa / (r * cdl);
-        d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp
-            + g_d * cp * ca
-            + w * w * r * cdl * (sp * cdl - cp * ca * sd);
+        d[3] = pad_reaction(
+            v,
+            (l.thrust_n - l.drag_n) / m - g_c * sp
+                + g_d * cp * ca
+                + w * w * r * cdl * (sp * cdl - cp * ca * sd),
+        );
         d[IM_H] = -l.mass_flow_kg_s;
         let (u, vi) = spherical_dirs(w, r, cdl, v, phi, az);
         let vi = vi / vi.norm();

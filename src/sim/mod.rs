@@ -512,6 +512,13 @@ const EV_MACH_HI: usize = 3;
 const EV_RAIL: usize = 4;
 const EV_PERIGEE: usize = 5;
 
+/// Below this cos(elevation) the spherical formulation refuses a launch (≈ 89.99°).
+pub const SPHERICAL_MIN_COS_ELEVATION: f64 = 1e-4;
+
+/// Speed along the launcher below which the vehicle is taken as never having left it, m/s
+/// (the same floor as `mission::MIN_INITIAL_SPEED_M_S`).
+pub const MIN_LIFTOFF_SPEED_M_S: f64 = crate::mission::MIN_INITIAL_SPEED_M_S;
+
 /// Overshoot of a transonic-band edge needed to cross it back soon after crossing it, Mach.
 pub const BAND_HYSTERESIS_MACH: f64 = 0.01;
 /// How long after an edge crossing that overshoot is required, s. Nominal flights cross each
@@ -637,6 +644,31 @@ impl Simulation {
 
     /// Flies the mission.
     pub fn fly(&self, opts: &FlyOptions) -> Result<Flight> {
+        if opts.formulation == Formulation::Spherical
+            && self.mission.elevation_rad.cos() < SPHERICAL_MIN_COS_ELEVATION
+        {
+            return Err(Error::Invalid(format!(
+                "{}: the spherical equations divide by cos φ, so they cannot fly a vertical \
+                 launch (elevation {:.6}°): use the Cartesian formulation",
+                self.mission.name,
+                self.mission.elevation_rad.to_degrees()
+            )));
+        }
+        if let Until::Time(ts) = opts.until {
+            let last_burnout = self
+                .timeline
+                .iter()
+                .filter(|(_, e)| matches!(e, SequenceEvent::Burnout(_)))
+                .map(|(t, _)| *t)
+                .fold(0.0, f64::max);
+            if ts < last_burnout {
+                return Err(Error::Invalid(format!(
+                    "{}: --until {ts} s ends before the last stage's burnout at t = \
+                     {last_burnout:.3} s; fly at least to burnout (the report is built on it)",
+                    self.mission.name
+                )));
+            }
+        }
         match opts.formulation {
             Formulation::Cartesian => self.fly_with::<Cart>(opts),
             Formulation::Spherical => self.fly_with::<Sph>(opts),
@@ -661,6 +693,19 @@ impl Simulation {
             Some(k) => format!("stage {} burn{hold}", k + 1),
             None => format!("coast{hold}"),
         }
+    }
+
+    fn no_liftoff(&self, t: f64, v_m_s: f64, when: &str) -> Error {
+        let m = &self.mission;
+        let veh = &m.vehicle;
+        Error::Flight(format!(
+            "{}: the vehicle does not lift off: {when} (t = {t:.3} s) its speed along the launcher \
+             is {v_m_s:.3} m/s (stage 1 thrust {:.1} N at ignition against a lift-off weight of \
+             {:.1} N); check stage 1's burn time, propellant and Isp",
+            m.name,
+            veh.stages[0].engine.thrust_n(0.0),
+            veh.liftoff_mass_kg() * crate::consts::G0_M_S2
+        ))
     }
 
     fn numerical(&self, e: IntegrationError, alt_m: f64, phase: &str) -> Error {
@@ -708,30 +753,6 @@ impl Simulation {
                     )
                 }
             };
-        if let Y::Hold(yh) = &y {
-            // On the launcher the vehicle must accelerate along it from rest.
-            let (area_m2, length_m) = veh.aero_shape(Some(0));
-            let ph0 = Phase {
-                burning: Some((&veh.stages[0].engine, 0.0)),
-                area_m2,
-                length_m,
-                transonic: false,
-                cd_fixed: None,
-                launch,
-            };
-            let a0 = F::hold(models, ph0).derivs(0.0, yh)[3];
-            if a0.is_nan() || a0 <= 0.0 {
-                return Err(Error::Flight(format!(
-                    "{}: the vehicle does not lift off: its acceleration along the launcher at t = 0 s, \
-                     altitude {:.3} km, is {a0:.3} m/s² (thrust {:.1} N against a weight of \
-                     {:.1} N); check stage 1's burn time, propellant and Isp",
-                    m.name,
-                    m.altitude_m / 1e3,
-                    veh.stages[0].engine.thrust_n(0.0),
-                    m0 * crate::consts::G0_M_S2
-                )));
-            }
-        }
         let snap = |t: f64, y: &Y| match y {
             Y::Hold(h) => F::snap_hold(w, t, h, launch),
             Y::Free(f) => F::snap_free(w, t, f),
@@ -817,6 +838,11 @@ impl Simulation {
                         }
                     }
                     SequenceEvent::Burnout(k) => {
+                        if let Y::Hold(yh) = &y {
+                            if yh[3] < MIN_LIFTOFF_SPEED_M_S {
+                                return Err(self.no_liftoff(t, yh[3], "at stage 1 burnout"));
+                            }
+                        }
                         burning = None;
                         let ve = veh.stages[k].engine.exhaust_velocity_m_s();
                         ideal += ve * (ignition_mass[k] / s.mass_kg).ln();
@@ -1154,6 +1180,9 @@ impl Simulation {
                 }
             } else if let (Y::Hold(yh), Some(he)) = (y, hold_end) {
                 if t >= he {
+                    if yh[3] < MIN_LIFTOFF_SPEED_M_S {
+                        return Err(self.no_liftoff(t, yh[3], "at the end of the hold"));
+                    }
                     y = Y::Free(F::hold_to_free(w, t, &yh, launch));
                     let ph_now = phase_of(burning, lowest, transonic, &ignition_time);
                     push_event(&mut events, &mut samples, "end of hold".into(), s, &ph_now);
