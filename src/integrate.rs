@@ -706,4 +706,97 @@ mod tests {
             other => panic!("expected a failure near t = 1, got {other:?}"),
         }
     }
+
+    #[test]
+    fn analytic_earliest_of_two_events_in_one_step_wins() {
+        // Oracle: x = cos t crosses 0.5 at t = π/3 and 0 at t = π/2; with a step large enough
+        // to hold both (h_max = 10, loose tolerance), the earlier one must be reported.
+        let half = |_t: f64, s: &SVector<f64, 2>| s[0] - 0.5;
+        let zero = |_t: f64, s: &SVector<f64, 2>| s[0];
+        let ev = [
+            Event {
+                g: &zero,
+                direction: Direction::Either,
+            },
+            Event {
+                g: &half,
+                direction: Direction::Either,
+            },
+        ];
+        let mut stats = Stats::default();
+        let out = integrate(
+            &Oscillator,
+            0.0,
+            SVector::<f64, 2>::new(1.0, 0.0),
+            10.0,
+            Some(3.0),
+            &settings(1e-3, 1e-3),
+            &ev,
+            &mut stats,
+            |_| {},
+        )
+        .unwrap();
+        assert_eq!(out.stop, Stop::Event(1));
+        // Loose tolerance: the interpolant's error at rtol 1e-3 bounds the event time.
+        assert!(
+            (out.t - std::f64::consts::FRAC_PI_3).abs() < 1e-2,
+            "t = {}",
+            out.t
+        );
+    }
+
+    #[test]
+    fn analytic_event_zero_at_start_is_not_a_crossing() {
+        // Oracle: x = sin t starts exactly at 0 and rises; a "rising" event on x must not fire
+        // at t = 0 (no sign has been established yet) — the next rising crossing is at 2π.
+        let x = |_t: f64, s: &SVector<f64, 2>| s[0];
+        let ev = [Event {
+            g: &x,
+            direction: Direction::Rising,
+        }];
+        let mut stats = Stats::default();
+        let out = integrate(
+            &Oscillator,
+            0.0,
+            SVector::<f64, 2>::new(0.0, 1.0),
+            10.0,
+            None,
+            &settings(1e-10, 1e-12),
+            &ev,
+            &mut stats,
+            |_| {},
+        )
+        .unwrap();
+        assert_eq!(out.stop, Stop::Event(0));
+        assert!(
+            (out.t - 2.0 * std::f64::consts::PI).abs() < 1e-8,
+            "t = {}",
+            out.t
+        );
+    }
+
+    #[test]
+    fn too_many_steps_is_an_error() {
+        // Oracle: the contract of Settings::max_steps.
+        let mut stats = Stats::default();
+        let set = Settings {
+            max_steps: 5,
+            ..settings(1e-12, 1e-14)
+        };
+        let r = integrate(
+            &Kepler,
+            0.0,
+            SVector::<f64, 4>::new(1.0, 0.0, 0.0, 1.0),
+            100.0,
+            None,
+            &set,
+            &[],
+            &mut stats,
+            |_| {},
+        );
+        assert!(
+            matches!(r, Err(IntegrationError::TooManySteps { max_steps: 5, .. })),
+            "{r:?}"
+        );
+    }
 }

@@ -379,3 +379,19 @@ fn guided_runs_solve_their_own_ignition_delay() {
         "same draws with and without guidance"
     );
 }
+
+#[test]
+fn cli_csv_write_error_leaves_nothing_and_exits_1() {
+    // Oracle: issue 4 — a write error leaves no half-written output file.
+    let d = tempfile::tempdir().unwrap();
+    let target = d.path().join("no-such-dir").join("runs.csv");
+    let o = vsb(
+        &["montecarlo", "-n", "20", "--csv", target.to_str().unwrap()],
+        d.path(),
+    );
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("runs.csv"), "{e}");
+    assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0);
+    assert!(o.stdout.is_empty());
+}

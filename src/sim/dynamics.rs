@@ -132,12 +132,12 @@ pub fn omega_cross(w: f64, r: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(-w * r.y, w * r.x, 0.0)
 }
 
-/// Constraint (launcher) acceleration components that keep φ and A fixed: the free-flight
-/// `v φ̇` and `v cos φ Ȧ` of `MODEL.md` §7 with the sign reversed, along e_φ = ∂û/∂φ and
-/// e_A = (∂û/∂A)/cos φ. Arguments: radius, sin/cos latitude, speed, φ, A, g_c, g_δ.
+/// The numerators of the spherical φ̇ and Ȧ equations (`MODEL.md` §7): `v φ̇` and
+/// `v cos φ Ȧ`, from the forces and apparent accelerations perpendicular to the velocity.
+/// Shared by the free spherical equations and the launcher's constraint force.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn hold_constraint(
+fn turn_rate_numerators(
     w: f64,
     r: f64,
     sd: f64,
@@ -155,7 +155,26 @@ fn hold_constraint(
         + w * w * r * cdl * (cp * cdl + sp * ca * sd);
     let v_cos_adot = (v * v / r) * cp * cp * sa * sd / cdl - g_d * sa + w * w * r * sa * sd * cdl
         - 2.0 * w * v * (sp * ca * cdl - cp * sd);
-    (-v_phidot, -v_cos_adot)
+    (v_phidot, v_cos_adot)
+}
+
+/// Constraint (launcher) acceleration components that keep φ and A fixed: the free-flight
+/// `v φ̇` and `v cos φ Ȧ` with the sign reversed, along e_φ = ∂û/∂φ and e_A = (∂û/∂A)/cos φ.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn hold_constraint(
+    w: f64,
+    r: f64,
+    sd: f64,
+    cdl: f64,
+    v: f64,
+    phi: f64,
+    az: f64,
+    g_c: f64,
+    g_d: f64,
+) -> (f64, f64) {
+    let (a, b) = turn_rate_numerators(w, r, sd, cdl, v, phi, az, g_c, g_d);
+    (-a, -b)
 }
 
 /// The launcher carries the vehicle: at rest on it (v ≤ 0) the speed along it cannot
@@ -313,13 +332,9 @@ impl System<NF> for SphericalFree<'_> {
         d[3] = (l.thrust_n - l.drag_n) / m - g_c * sp
             + g_d * cp * ca
             + w * w * r * cdl * (sp * cdl - cp * ca * sd);
-        d[4] = ((v * v / r) * cp - g_c * cp - g_d * sp * ca
-            + 2.0 * w * v * sa * cdl
-            + w * w * r * cdl * (cp * cdl + sp * ca * sd))
-            / v;
-        d[5] = ((v * v / r) * cp * cp * sa * sd / cdl - g_d * sa + w * w * r * sa * sd * cdl
-            - 2.0 * w * v * (sp * ca * cdl - cp * sd))
-            / (v * cp);
+        let (v_phidot, v_cos_adot) = turn_rate_numerators(w, r, sd, cdl, v, phi, az, g_c, g_d);
+        d[4] = v_phidot / v;
+        d[5] = v_cos_adot / (v * cp);
         d[IM_F] = -l.mass_flow_kg_s;
         let (u, vi) = spherical_dirs(w, r, cdl, v, phi, az);
         let vi = vi / vi.norm();

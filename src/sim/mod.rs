@@ -762,7 +762,20 @@ impl Simulation {
         let mut stats = Stats::default();
         let mut h_guess: Option<f64> = None;
         let mut events: Vec<FlightEvent> = Vec::with_capacity(4 * n_stages + 8);
-        let mut samples: Vec<Sample> = Vec::new();
+        // Reserve the recorded trajectory up front so the observer does not grow it while
+        // integrating (span: the requested time, or the sequence plus a coast estimate).
+        let mut samples: Vec<Sample> = match opts.sample_dt_s {
+            Some(dt) => {
+                let seq_end = self.timeline.last().map_or(0.0, |e| e.0);
+                let span = match opts.until {
+                    Until::Time(ts) => ts,
+                    Until::Burnout => seq_end,
+                    _ => seq_end + 6000.0,
+                };
+                Vec::with_capacity(((span / dt) as usize).min(10_000_000) + 64)
+            }
+            None => Vec::new(),
+        };
         let mut burning: Option<usize> = None;
         let mut lowest: Option<usize> = Some(0);
         let mut ignition_time = vec![0.0; n_stages];
