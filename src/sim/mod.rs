@@ -991,137 +991,103 @@ impl Simulation {
                     }
                 };
             }
+            // One integration arc of either state kind: the same events (impact, apogee, the
+            // band edges, rail exit for a held launch, perigee in the final coast), the same
+            // observer and peak refinement.
+            macro_rules! arc {
+                ($n:ident, $y0:expr, $sys:expr, $sn:expr, $radius:expr, $rail:expr,
+                 $rail_on:expr, $perigee_on:expr, $wrap:path) => {{
+                    let sys = $sys;
+                    let mut peak_q = Peak::<$n>::new(ext.q.0);
+                    let mut peak_m = Peak::<$n>::new(ext.mach.0);
+                    let sn = $sn;
+                    let g_imp = |_t: f64, y: &SVector<f64, $n>| $radius(y) - R_EARTH_M;
+                    let g_apo = |t: f64, y: &SVector<f64, $n>| {
+                        let s = sn(t, y);
+                        s.r.dot(&s.v_inertial)
+                    };
+                    let mach = |t: f64, y: &SVector<f64, $n>| {
+                        let s = sn(t, y);
+                        s.v_relative.norm()
+                            / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
+                    };
+                    let g_lo = |t: f64, y: &SVector<f64, $n>| {
+                        mach(t, y) - (lo + edge_shift(EV_MACH_LO, t))
+                    };
+                    let g_hi = |t: f64, y: &SVector<f64, $n>| {
+                        mach(t, y) - (hi + edge_shift(EV_MACH_HI, t))
+                    };
+                    let g_rail = $rail;
+                    let never = |_t: f64, _y: &SVector<f64, $n>| 1.0;
+                    let evs = [
+                        Event {
+                            g: &g_imp,
+                            direction: Direction::Falling,
+                        },
+                        Event {
+                            g: &g_apo,
+                            direction: Direction::Falling,
+                        },
+                        Event {
+                            g: if has_jumps { &g_lo } else { &never },
+                            direction: Direction::Either,
+                        },
+                        Event {
+                            g: if has_jumps { &g_hi } else { &never },
+                            direction: Direction::Either,
+                        },
+                        Event {
+                            g: if $rail_on { &g_rail } else { &never },
+                            direction: Direction::Rising,
+                        },
+                        Event {
+                            g: if $perigee_on { &g_apo } else { &never },
+                            direction: Direction::Rising,
+                        },
+                    ];
+                    let out = integrate(
+                        &sys,
+                        t,
+                        $y0,
+                        t_next,
+                        h_guess,
+                        &set,
+                        &evs,
+                        &mut stats,
+                        observer!(sn, peak_q, peak_m),
+                    )
+                    .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
+                    refine!(sn, peak_q, peak_m);
+                    h_guess = Some(out.h_last);
+                    y = $wrap(out.y);
+                    (out.stop, out.t)
+                }};
+            }
+            // Perigees matter once the vehicle is in its final coast (revolutions).
+            let coasting = burnout.is_some();
             let (stop, t_new) = match y {
-                Y::Hold(yh) => {
-                    let sys = F::hold(models, ph);
-                    let mut peak_q = Peak::<NH>::new(ext.q.0);
-                    let mut peak_m = Peak::<NH>::new(ext.mach.0);
-                    let sn = |t: f64, y: &SVector<f64, NH>| F::snap_hold(w, t, y, launch);
-                    let g_imp = |_t: f64, y: &SVector<f64, NH>| F::radius_hold(y) - R_EARTH_M;
-                    let g_apo = |t: f64, y: &SVector<f64, NH>| {
-                        let s = sn(t, y);
-                        s.r.dot(&s.v_inertial)
-                    };
-                    let mach = |t: f64, y: &SVector<f64, NH>| {
-                        let s = sn(t, y);
-                        s.v_relative.norm()
-                            / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
-                    };
-                    let g_lo = |t: f64, y: &SVector<f64, NH>| {
-                        mach(t, y) - (lo + edge_shift(EV_MACH_LO, t))
-                    };
-                    let g_hi = |t: f64, y: &SVector<f64, NH>| {
-                        mach(t, y) - (hi + edge_shift(EV_MACH_HI, t))
-                    };
-                    let g_rail =
-                        |_t: f64, y: &SVector<f64, NH>| y[IS_H] - rail.unwrap_or(f64::INFINITY);
-                    let never = |_t: f64, _y: &SVector<f64, NH>| 1.0;
-                    let evs = [
-                        Event {
-                            g: &g_imp,
-                            direction: Direction::Falling,
-                        },
-                        Event {
-                            g: &g_apo,
-                            direction: Direction::Falling,
-                        },
-                        Event {
-                            g: if has_jumps { &g_lo } else { &never },
-                            direction: Direction::Either,
-                        },
-                        Event {
-                            g: if has_jumps { &g_hi } else { &never },
-                            direction: Direction::Either,
-                        },
-                        Event {
-                            g: if rail.is_some() { &g_rail } else { &never },
-                            direction: Direction::Rising,
-                        },
-                    ];
-                    let out = integrate(
-                        &sys,
-                        t,
-                        yh,
-                        t_next,
-                        h_guess,
-                        &set,
-                        &evs,
-                        &mut stats,
-                        observer!(sn, peak_q, peak_m),
-                    )
-                    .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
-                    refine!(sn, peak_q, peak_m);
-                    h_guess = Some(out.h_last);
-                    y = Y::Hold(out.y);
-                    (out.stop, out.t)
-                }
-                Y::Free(yf) => {
-                    let sys = F::free(models, ph);
-                    let mut peak_q = Peak::<NF>::new(ext.q.0);
-                    let mut peak_m = Peak::<NF>::new(ext.mach.0);
-                    let sn = |t: f64, y: &SVector<f64, NF>| F::snap_free(w, t, y);
-                    let g_imp = |_t: f64, y: &SVector<f64, NF>| F::radius_free(y) - R_EARTH_M;
-                    let g_apo = |t: f64, y: &SVector<f64, NF>| {
-                        let s = sn(t, y);
-                        s.r.dot(&s.v_inertial)
-                    };
-                    let mach = |t: f64, y: &SVector<f64, NF>| {
-                        let s = sn(t, y);
-                        s.v_relative.norm()
-                            / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
-                    };
-                    let g_lo = |t: f64, y: &SVector<f64, NF>| {
-                        mach(t, y) - (lo + edge_shift(EV_MACH_LO, t))
-                    };
-                    let g_hi = |t: f64, y: &SVector<f64, NF>| {
-                        mach(t, y) - (hi + edge_shift(EV_MACH_HI, t))
-                    };
-                    let never = |_t: f64, _y: &SVector<f64, NF>| 1.0;
-                    // Perigees matter once the vehicle is in its final coast (revolutions).
-                    let coasting = burnout.is_some();
-                    let evs = [
-                        Event {
-                            g: &g_imp,
-                            direction: Direction::Falling,
-                        },
-                        Event {
-                            g: &g_apo,
-                            direction: Direction::Falling,
-                        },
-                        Event {
-                            g: if has_jumps { &g_lo } else { &never },
-                            direction: Direction::Either,
-                        },
-                        Event {
-                            g: if has_jumps { &g_hi } else { &never },
-                            direction: Direction::Either,
-                        },
-                        Event {
-                            g: &never,
-                            direction: Direction::Rising,
-                        },
-                        Event {
-                            g: if coasting { &g_apo } else { &never },
-                            direction: Direction::Rising,
-                        },
-                    ];
-                    let out = integrate(
-                        &sys,
-                        t,
-                        yf,
-                        t_next,
-                        h_guess,
-                        &set,
-                        &evs,
-                        &mut stats,
-                        observer!(sn, peak_q, peak_m),
-                    )
-                    .map_err(|e| self.numerical(e, last_alt, &phase_label()))?;
-                    refine!(sn, peak_q, peak_m);
-                    h_guess = Some(out.h_last);
-                    y = Y::Free(out.y);
-                    (out.stop, out.t)
-                }
+                Y::Hold(yh) => arc!(
+                    NH,
+                    yh,
+                    F::hold(models, ph),
+                    |t: f64, y: &SVector<f64, NH>| F::snap_hold(w, t, y, launch),
+                    F::radius_hold,
+                    |_t: f64, y: &SVector<f64, NH>| y[IS_H] - rail.unwrap_or(f64::INFINITY),
+                    rail.is_some(),
+                    false,
+                    Y::Hold
+                ),
+                Y::Free(yf) => arc!(
+                    NF,
+                    yf,
+                    F::free(models, ph),
+                    |t: f64, y: &SVector<f64, NF>| F::snap_free(w, t, y),
+                    F::radius_free,
+                    |_t: f64, _y: &SVector<f64, NF>| 1.0,
+                    false,
+                    coasting,
+                    Y::Free
+                ),
             };
             t = t_new;
             let s = snap(t, &y);
