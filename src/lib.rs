@@ -9,6 +9,15 @@
 //! [`mission::Mission`], a [`sim::Simulation`] is built from it once, and each flight returns a
 //! [`sim::Flight`] (events, burnout state, extrema, ΔV budget, integrator statistics), from which
 //! [`orbit`] computes osculating elements.
+//!
+//! ```
+//! use vsb::{FlyOptions, Mission, Simulation};
+//! let sim = Simulation::new(Mission::load("missions/vsb30-3.toml".as_ref())?);
+//! let flight = sim.fly(&FlyOptions::default())?;
+//! assert!(flight.elements.perigee_altitude_m() > 150e3);
+//! println!("perigee {:.1} km", flight.elements.perigee_altitude_m() / 1e3);
+//! # Ok::<(), vsb::Error>(())
+//! ```
 #![deny(clippy::float_cmp)]
 #![warn(missing_docs)]
 
