@@ -395,3 +395,37 @@ fn cli_csv_write_error_leaves_nothing_and_exits_1() {
     assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 0);
     assert!(o.stdout.is_empty());
 }
+
+#[test]
+fn cli_ctrl_c_stops_the_batch_and_writes_nothing() {
+    // Oracle: issue 4 — Ctrl-C leaves no output file. A 500 000-run batch takes ~30 s; SIGINT
+    // after 0.5 s must stop it promptly, with no CSV and no temporary file left.
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("runs.csv");
+    let child = Command::new(env!("CARGO_BIN_EXE_vsb"))
+        .args(["montecarlo", "-n", "500000", "--csv", out.to_str().unwrap()])
+        .current_dir(d.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let k = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(k.success());
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{e}");
+    // Caught by the handler (exit code, message), or — if the signal came before the handler
+    // was installed — killed by it; either way nothing may be left.
+    if o.status.code().is_some() {
+        assert!(e.contains("interrupted"), "{e}");
+    }
+    assert_eq!(
+        std::fs::read_dir(d.path()).unwrap().count(),
+        0,
+        "files left behind"
+    );
+}
