@@ -237,6 +237,25 @@ pub fn decay(f: &Flight) -> Option<DecayJson> {
     })
 }
 
+impl OrbitJson {
+    /// One readable line: perigee, apogee, a, e, i, period (unbound apogee/period named so).
+    pub fn summary(&self) -> String {
+        let opt = |x: Option<f64>, p: usize| match x {
+            Some(v) => format!("{v:.p$}"),
+            None => "unbound".into(),
+        };
+        format!(
+            "perigee {:.3} km, apogee {} km, a {:.3} km, e {:.6}, i {:.3}°, period {} s",
+            self.perigee_altitude_km,
+            opt(self.apogee_altitude_km, 3),
+            self.semi_major_axis_km,
+            self.eccentricity,
+            self.inclination_deg,
+            opt(self.period_s, 1)
+        )
+    }
+}
+
 fn opt_finite(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
@@ -402,20 +421,7 @@ pub fn text(m: &Mission, f: &Flight, j: &RunJson) -> String {
         "\nosculating orbit at last burnout (altitudes over R_E = {:.3} km)",
         R_EARTH_M / 1e3
     );
-    let fmt_opt = |x: Option<f64>, p: usize| match x {
-        Some(v) => format!("{v:.p$}"),
-        None => "unbound".into(),
-    };
-    let _ = writeln!(
-        o,
-        "  perigee {:.3} km, apogee {} km, a {:.3} km, e {:.6}, i {:.3}°, period {} s",
-        r.perigee_altitude_km,
-        fmt_opt(r.apogee_altitude_km, 3),
-        r.semi_major_axis_km,
-        r.eccentricity,
-        r.inclination_deg,
-        fmt_opt(r.period_s, 1)
-    );
+    let _ = writeln!(o, "  {}", r.summary());
     let _ = writeln!(
         o,
         "\nhighest altitude flown {:.3} km at t = {:.3} s",

@@ -172,20 +172,10 @@ pub fn tune_text(t: &Tuned, j: &TuneJson, elapsed_s: f64) -> String {
         z(j.flight_path_angle_deg, 6),
         z(j.flight_path_angle_inertial_deg, 6)
     );
-    let r = &j.orbit;
-    let opt = |x: Option<f64>, p: usize| match x {
-        Some(v) => format!("{v:.p$}"),
-        None => "unbound".into(),
-    };
     let _ = writeln!(
         o,
-        "\nosculating orbit at last burnout: perigee {:.3} km, apogee {} km, a {:.3} km, e {:.6}, i {:.3}°, period {} s",
-        r.perigee_altitude_km,
-        opt(r.apogee_altitude_km, 3),
-        r.semi_major_axis_km,
-        r.eccentricity,
-        r.inclination_deg,
-        opt(r.period_s, 1)
+        "\nosculating orbit at last burnout: {}",
+        j.orbit.summary()
     );
     let _ = writeln!(
         o,
