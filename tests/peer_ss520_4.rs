@@ -159,7 +159,7 @@ fn after_separation_vsb_agrees_with_the_independent_sketch() {
 /// direction its ballistic coast predicts: drag q/β with β = 100 kg/m² stops the upper stack
 /// and the spent stage 1 in the air at 15 km, so the peer's vehicle reaches less (1465.6 km,
 /// docs/output.md) and lands sooner and nearer (T+1882.8 s, docs/quick-start.md), and its spent
-/// stage 1 falls almost straight down (T+330.8 s at 31.245380° N 131.125613° E, 4.4 km from
+/// stage 1 falls almost straight down (T+330.8 s at 31.245380° N 131.125613° E, 4.5 km from
 /// the pad). The sketch with the peer's coast reproduces those to ~0.4 % and ~5 km (source
 /// note); here the bounds only pin the sign and size of the documented gap, so that a change
 /// to vsb that closed or reversed it would be seen and the note revisited.
