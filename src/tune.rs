@@ -56,6 +56,8 @@ use crate::numerics::bracket::{
 use crate::orbit::Elements;
 use crate::sim::{Flight, FlyOptions, Formulation, Simulation, Until};
 
+pub mod free;
+
 /// First step of the outward searches in ignition delay, s.
 pub const DELAY_STEP_S: f64 = 2.0;
 /// Root tolerance in ignition delay, s (φ changes by ~0.5°/s near the VSB-30-3 solution, so
@@ -459,6 +461,31 @@ fn apogee_km_of_neg_inv(q: f64) -> String {
     }
 }
 
+/// Flies `m` to last burnout; `None` when the flight ends first (infeasible), an error for a
+/// broken flight.
+fn fly_to_burnout(m: Mission, formulation: Formulation) -> Result<Option<Flight>> {
+    let sim = Simulation::new(m);
+    match sim.fly(&FlyOptions {
+        formulation,
+        until: Until::Burnout,
+        sample_dt_s: None,
+        track_extrema: false,
+        spent_stages: false,
+    }) {
+        Ok(f) => Ok(Some(f)),
+        // Exhaustive on purpose: a new flight failure must be classified here.
+        Err(Error::Flight(e)) => match e {
+            // Ended before last burnout: this point is infeasible.
+            FlightError::NoLiftoff { .. }
+            | FlightError::ImpactBeforeBurnout { .. }
+            | FlightError::TimeLimitBeforeBurnout { .. } => Ok(None),
+            // A broken flight: an error, never "unreachable".
+            FlightError::Integration { .. } | FlightError::TransonicChatter { .. } => Err(e.into()),
+        },
+        Err(e) => Err(e),
+    }
+}
+
 /// The search's shared context: the base mission and the flight counter.
 struct Ctx<'m> {
     mission: &'m Mission,
@@ -477,28 +504,7 @@ impl Ctx<'_> {
             .clone()
             .with_ignition_delay(self.stage, delay_s)?
             .with_elevation_deg(elevation_deg)?;
-        let sim = Simulation::new(m);
-        match sim.fly(&FlyOptions {
-            formulation: self.formulation,
-            until: Until::Burnout,
-            sample_dt_s: None,
-            track_extrema: false,
-            spent_stages: false,
-        }) {
-            Ok(f) => Ok(Some(f)),
-            // Exhaustive on purpose: a new flight failure must be classified here.
-            Err(Error::Flight(e)) => match e {
-                // Ended before last burnout: this delay is infeasible.
-                FlightError::NoLiftoff { .. }
-                | FlightError::ImpactBeforeBurnout { .. }
-                | FlightError::TimeLimitBeforeBurnout { .. } => Ok(None),
-                // A broken flight: an error, never "unreachable".
-                FlightError::Integration { .. } | FlightError::TransonicChatter { .. } => {
-                    Err(e.into())
-                }
-            },
-            Err(e) => Err(e),
-        }
+        fly_to_burnout(m, self.formulation)
     }
 
     fn no_solution(&self, what: String) -> Error {

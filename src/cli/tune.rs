@@ -1,11 +1,14 @@
 //! `vsb tune`: the last stage's ignition delay (and optionally the launch elevation) that meets
-//! a condition at last burnout — a thin front end over [`vsb::tune`].
+//! a condition at last burnout — or, with `--free`, any numeric mission key(s) — a thin front
+//! end over [`vsb::tune`] and [`vsb::tune::free`].
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use vsb::error::{Error, Result};
-use vsb::output::report::{tune_json, TuneJson};
+use vsb::output::report::{tune_json, OrbitJson, RunJson, StateJson, TuneJson};
 use vsb::output::write_atomic;
+use vsb::sim::Formulation;
+use vsb::tune::free::{self, Free, FreeTuned};
 use vsb::tune::{self, Options, Rule, Tuned};
 
 /// `vsb tune`.
@@ -20,8 +23,19 @@ pub struct TuneArgs {
     /// Also tune the launch elevation: with fpa the elevation that maximises the perigee, with
     /// max-perigee the joint maximum, with perigee-km/apogee-km the elevation that meets the
     /// target while the delay keeps φ = 0.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "free")]
     pub also_elevation: bool,
+    /// Solve this mission key instead of the last stage's ignition delay:
+    /// `KEY[,KEY...][=LO..HI]`, e.g. `launch.elevation_deg=60..90`; keys joined by commas take
+    /// one value (`stage[1].steering.pitch_deg,stage[2].steering.pitch_deg`). Every trial value
+    /// is written into the mission text and validated as a file; values the file's rules refuse
+    /// are walls of the search. Give it twice for two keys: the second then solves
+    /// `--inner-target` at every trial of the first, which solves `--target`.
+    #[arg(long, value_name = "KEY=LO..HI")]
+    pub free: Vec<String>,
+    /// With two `--free` keys: what the second must achieve (same rules as `--target`).
+    #[arg(long, value_name = "RULE", requires = "free")]
+    pub inner_target: Option<String>,
     /// Write the tuned mission file here (the original text with the solved value(s)
     /// substituted, comments kept).
     #[arg(long, value_name = "FILE")]
@@ -119,9 +133,209 @@ pub fn tune_text(t: &Tuned, j: &TuneJson, elapsed_s: f64) -> String {
     o
 }
 
+/// One solved free variable in `vsb tune --free --json`.
+#[derive(Debug, serde::Serialize)]
+pub struct FreeValueJson {
+    /// The mission key(s), comma-joined as given to `--free`.
+    pub key: String,
+    /// The solved value, in the key's unit.
+    pub value: f64,
+    /// The mission file's value (absent if the file does not set it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nominal: Option<f64>,
+    /// The rule this variable solves.
+    pub target: String,
+}
+
+/// The `vsb tune --free --json` object.
+#[derive(Debug, serde::Serialize)]
+pub struct FreeJson {
+    /// Mission name.
+    pub mission: String,
+    /// The solved variables, in the order of `--free`.
+    pub free: Vec<FreeValueJson>,
+    /// Relative flight-path angle at last burnout, degrees.
+    pub flight_path_angle_deg: f64,
+    /// Inertial flight-path angle at last burnout, degrees.
+    pub flight_path_angle_inertial_deg: f64,
+    /// `orbit` when the osculating perigee ≥ the mission's threshold, else `suborbital`.
+    pub outcome: &'static str,
+    /// State at last burnout.
+    pub burnout: StateJson,
+    /// Osculating elements at last burnout, as in `vsb run --json`.
+    pub orbit: OrbitJson,
+    /// Flights to last burnout evaluated by the search.
+    pub evaluations: usize,
+    /// Trial values the mission file's rules refused.
+    pub refused: usize,
+}
+
+/// The JSON report of a `--free` solution.
+pub fn free_json(t: &FreeTuned, target: &str, inner: Option<&str>) -> FreeJson {
+    let run = RunJson::new(&t.mission, &t.flight, Formulation::Cartesian);
+    FreeJson {
+        mission: t.mission.name().to_string(),
+        free: t
+            .values
+            .iter()
+            .enumerate()
+            .map(|(k, v)| FreeValueJson {
+                key: v.free.name(),
+                value: v.value,
+                nominal: v.nominal,
+                target: if k == 0 { target } else { inner.unwrap_or("") }
+                    .trim()
+                    .to_string(),
+            })
+            .collect(),
+        flight_path_angle_deg: t.flight_path_angle_deg,
+        flight_path_angle_inertial_deg: t.flight_path_angle_inertial_deg,
+        outcome: run.outcome,
+        burnout: run.burnout,
+        orbit: run.orbit,
+        evaluations: t.evaluations,
+        refused: t.refused,
+    }
+}
+
+/// The readable report of a `--free` solution.
+pub fn free_text(t: &FreeTuned, j: &FreeJson, elapsed_s: f64) -> String {
+    let mut o = String::new();
+    let src = t
+        .mission
+        .source()
+        .as_ref()
+        .map(|p| format!(" ({})", p.display()))
+        .unwrap_or_default();
+    let _ = writeln!(o, "{}{src}", j.mission);
+    let _ = writeln!(o, "tuned for: {}", t.rule.describe());
+    if let Some(r) = &t.inner_rule {
+        let _ = writeln!(o, "  with {} solving: {}", j.free[1].key, r.describe());
+    }
+    let _ = writeln!(o);
+    for v in &j.free {
+        let was = match v.nominal {
+            Some(n) => format!("mission file {n}; solved {:+.9} from it", v.value - n),
+            None => "not set in the mission file".to_string(),
+        };
+        let _ = writeln!(o, "  {} = {:.9}   ({was})", v.key, v.value);
+    }
+    let b = &j.burnout;
+    let _ = writeln!(
+        o,
+        "\nlast burnout (t = {:.3} s): altitude {:.3} km, speed {:.3} m/s inertial, {:.3} m/s relative",
+        b.time_s, b.altitude_km, b.speed_inertial_m_s, b.speed_relative_m_s
+    );
+    let _ = writeln!(
+        o,
+        "  flight-path angle {:.6}° relative, {:.6}° inertial",
+        z(j.flight_path_angle_deg, 6),
+        z(j.flight_path_angle_inertial_deg, 6)
+    );
+    let _ = writeln!(
+        o,
+        "\nosculating orbit at last burnout: {}",
+        j.orbit.summary()
+    );
+    let _ = writeln!(
+        o,
+        "outcome: {} (orbit threshold {:.1} km)",
+        j.outcome,
+        t.mission.orbit_threshold_m() / 1e3
+    );
+    let refused = if j.refused > 0 {
+        format!(
+            " ({} trial values refused by the mission's rules)",
+            j.refused
+        )
+    } else {
+        String::new()
+    };
+    let _ = writeln!(
+        o,
+        "\n{} flights to last burnout evaluated in {:.1} ms{refused}",
+        j.evaluations,
+        elapsed_s * 1e3
+    );
+    o
+}
+
+/// The command that reproduces a `--free` solve, for the note `--write` leaves in the file.
+fn free_command(args: &TuneArgs, free: &[Free]) -> String {
+    let mut c = format!("`vsb tune {}", args.mission.display());
+    for f in free {
+        let _ = write!(c, " --free '{}'", f.arg());
+    }
+    let _ = write!(c, " --target {}", args.target.trim());
+    if let Some(i) = &args.inner_target {
+        let _ = write!(c, " --inner-target {}", i.trim());
+    }
+    c + "`"
+}
+
+/// `vsb tune --free ...`.
+fn run_free(args: &TuneArgs, rule: Rule) -> Result<String> {
+    let free: Vec<Free> = args
+        .free
+        .iter()
+        .map(|s| Free::parse(s))
+        .collect::<Result<_>>()?;
+    let inner = args
+        .inner_target
+        .as_deref()
+        .map(|s| {
+            parse_target(s).map_err(|e| match e {
+                Error::Invalid(m) => Error::Invalid(m.replacen("--target", "--inner-target", 1)),
+                e => e,
+            })
+        })
+        .transpose()?;
+    // Warnings and file errors exactly as every other command reports them.
+    super::load_mission(&args.mission)?;
+    let text = std::fs::read_to_string(&args.mission)
+        .map_err(|e| Error::input(&args.mission, format!("cannot read the mission file: {e}")))?;
+    let started = std::time::Instant::now();
+    let tuned = free::solve_free(
+        &text,
+        Some(&args.mission),
+        &free,
+        &rule,
+        inner.as_ref(),
+        Formulation::Cartesian,
+    )?;
+    let elapsed_s = started.elapsed().as_secs_f64();
+    let rewritten = match &args.write {
+        Some(_) => Some(
+            free::free_mission_text(&text, &tuned, &free_command(args, &free)).map_err(
+                |e| match e {
+                    Error::Invalid(m) => Error::input(&args.mission, m),
+                    e => e,
+                },
+            )?,
+        ),
+        None => None,
+    };
+    let j = free_json(&tuned, &args.target, args.inner_target.as_deref());
+    let mut out = if args.json {
+        serde_json::to_string_pretty(&j).map_err(|e| Error::Encode(e.to_string()))? + "\n"
+    } else {
+        free_text(&tuned, &j, elapsed_s)
+    };
+    if let (Some(path), Some(text)) = (&args.write, rewritten) {
+        write_atomic(path, text.as_bytes())?;
+        if !args.json {
+            let _ = writeln!(out, "wrote the tuned mission to {}", path.display());
+        }
+    }
+    Ok(out)
+}
+
 /// Runs `vsb tune`, returning what to print on stdout (and writing `--write FILE`).
 pub fn run_tune(args: &TuneArgs) -> Result<String> {
     let rule = parse_target(&args.target)?;
+    if !args.free.is_empty() {
+        return run_free(args, rule);
+    }
     let mission = super::load_mission(&args.mission)?;
     let started = std::time::Instant::now();
     let tuned = tune::tune(
