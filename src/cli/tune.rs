@@ -253,9 +253,8 @@ pub fn free_text(t: &FreeTuned, j: &FreeJson, elapsed_s: f64) -> String {
     };
     let _ = writeln!(
         o,
-        "\n{} flights to last burnout evaluated in {:.1} ms{refused}",
-        j.evaluations,
-        elapsed_s * 1e3
+        "\n{} flights to last burnout{refused}, wall time {:.3} s",
+        j.evaluations, elapsed_s
     );
     o
 }
