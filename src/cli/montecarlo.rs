@@ -58,7 +58,8 @@ pub struct MonteCarloArgs {
     #[arg(long, value_name = "M", requires = "shard",
           value_parser = |s: &str| parse_int("--shards", s, 1, MAX_RUNS))]
     pub shards: Option<u64>,
-    /// Write the shard to directory DIR: its exact per-run records (records.csv), the mission
+    /// Write the shard to directory DIR: its exact per-run records (records.csv, or
+    /// records.parquet with --format parquet), the mission
     /// it flew (mission.toml) and, last, its manifest (shard.json). A DIR whose manifest
     /// matches is left as it is (the shard is done); one without a manifest is flown again.
     /// Merge shard directories with `vsb montecarlo merge DIR...`.
@@ -82,6 +83,15 @@ pub struct MonteCarloArgs {
     /// Write one CSV row per run to FILE (`-`: to stdout, in place of the summary).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Write the per-run records to FILE in --format: `csv` is the --csv file, `parquet` typed
+    /// columns (exact doubles; needs the `parquet` feature). Without --format, a FILE ending
+    /// in .parquet is Parquet, any other CSV.
+    #[arg(long, value_name = "FILE")]
+    pub records: Option<PathBuf>,
+    /// Format of the per-run records of --records FILE and of a shard's --out DIR
+    /// (records.csv or records.parquet; default csv). --csv is always CSV.
+    #[arg(long, value_name = "FORMAT")]
+    pub format: Option<RecordsFormat>,
     /// Orbit threshold on the osculating perigee altitude, km (default: the mission's, 150).
     #[arg(long, value_name = "KM", allow_negative_numbers = true)]
     pub min_perigee_km: Option<f64>,
@@ -141,9 +151,102 @@ pub struct MergeArgs {
     /// place of the summary).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// Write the merged per-run records to FILE in --format (as `vsb montecarlo --records`;
+    /// the shards' records may be CSV or Parquet).
+    #[arg(long, value_name = "FILE")]
+    pub records: Option<PathBuf>,
+    /// Format of --records FILE: csv or parquet (default: parquet for a .parquet FILE, else
+    /// csv).
+    #[arg(long, value_name = "FORMAT", requires = "records")]
+    pub format: Option<RecordsFormat>,
     /// Write the study's SVG figures to this directory (as `vsb montecarlo --plot`).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+}
+
+/// The format of per-run records (`--format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum RecordsFormat {
+    /// CSV: `--csv`'s file, or a shard's exact records.csv.
+    Csv,
+    /// Apache Parquet: typed columns, exact doubles (the `parquet` cargo feature).
+    Parquet,
+}
+
+impl RecordsFormat {
+    /// The format of `--records FILE` under `--format` (`given`): the given one, else
+    /// Parquet for a `.parquet` FILE and CSV otherwise. Parquet from a vsb built without it,
+    /// or to stdout, is an error.
+    fn of_file(given: Option<RecordsFormat>, file: &std::path::Path) -> Result<RecordsFormat> {
+        if file.as_os_str() == "-" {
+            return Err(Error::Invalid(
+                "--records takes a file, not - (for CSV on stdout use --csv -)".into(),
+            ));
+        }
+        let f = given.unwrap_or(if vsb::mc::parquet::is_parquet_path(file) {
+            RecordsFormat::Parquet
+        } else {
+            RecordsFormat::Csv
+        });
+        f.check(&format!("--records {}", file.display()))?;
+        Ok(f)
+    }
+
+    /// Parquet asked of a vsb built without it (`what`: the options that asked) is an error.
+    fn check(self, what: &str) -> Result<()> {
+        if self == RecordsFormat::Parquet && !vsb::mc::parquet::AVAILABLE {
+            return Err(vsb::mc::parquet::unavailable(&format!(
+                "{what} (--format parquet)"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Per-run records in either format, written row by row (boxed: one per output file).
+enum RecordsOut {
+    Csv(Box<RunsCsv<std::io::BufWriter<AtomicFile>>>),
+    Parquet(Box<vsb::mc::parquet::RunsParquet<std::io::BufWriter<AtomicFile>>>),
+}
+
+impl RecordsOut {
+    /// Starts the records of `m` at `path` in `format` (`precision`: of a CSV).
+    fn create(
+        m: &Mission,
+        path: &std::path::Path,
+        format: RecordsFormat,
+        precision: Precision,
+        min_perigee_km: f64,
+    ) -> Result<RecordsOut> {
+        if format == RecordsFormat::Parquet && !vsb::mc::parquet::AVAILABLE {
+            // Before creating the file: no temporary for an output that cannot be written.
+            return Err(vsb::mc::parquet::unavailable(&path.display().to_string()));
+        }
+        let w = std::io::BufWriter::with_capacity(WRITE_BUFFER, AtomicFile::create(path)?);
+        Ok(match format {
+            RecordsFormat::Csv => RecordsOut::Csv(Box::new(
+                RunsCsv::new(w, m, min_perigee_km, precision)?.named(path),
+            )),
+            RecordsFormat::Parquet => RecordsOut::Parquet(Box::new(
+                vsb::mc::parquet::RunsParquet::new(w, m, min_perigee_km, path)?,
+            )),
+        })
+    }
+
+    fn row(&mut self, r: &RunRecord) -> Result<()> {
+        match self {
+            RecordsOut::Csv(w) => w.row(r),
+            RecordsOut::Parquet(w) => w.row(r),
+        }
+    }
+
+    /// Finishes the file and renames it into place.
+    fn commit(self) -> Result<()> {
+        commit(match self {
+            RecordsOut::Csv(w) => (*w).finish()?,
+            RecordsOut::Parquet(w) => (*w).finish()?,
+        })
+    }
 }
 
 /// Size of the write buffer of each per-run file.
@@ -188,11 +291,12 @@ fn commit(w: std::io::BufWriter<AtomicFile>) -> Result<()> {
 }
 
 /// Where the per-run records of a batch go as they are flown — the user's `--csv` (a file
-/// through a temporary, or stdout) and a shard's exact `records.csv` — and the accumulator of
-/// the summary.
+/// through a temporary, or stdout), the user's `--records` (CSV or Parquet) and a shard's exact
+/// `records.csv` or `records.parquet` — and the accumulator of the summary.
 struct Sinks {
     csv: Option<RunsCsv<CsvOut>>,
-    records: Option<RunsCsv<std::io::BufWriter<AtomicFile>>>,
+    user: Option<RecordsOut>,
+    records: Option<RecordsOut>,
     acc: BatchAccumulator,
 }
 
@@ -200,7 +304,8 @@ impl Sinks {
     fn new(
         m: &Mission,
         csv: &Option<PathBuf>,
-        records: Option<&std::path::Path>,
+        user: Option<(&std::path::Path, RecordsFormat)>,
+        records: Option<(&std::path::Path, RecordsFormat)>,
         min_perigee_km: f64,
     ) -> Result<Sinks> {
         let csv = match csv {
@@ -220,15 +325,15 @@ impl Sinks {
                 Some(RunsCsv::new(w, m, min_perigee_km, Precision::Report)?.named(p))
             }
         };
-        let records = match records {
-            None => None,
-            Some(p) => {
-                let w = std::io::BufWriter::with_capacity(WRITE_BUFFER, AtomicFile::create(p)?);
-                Some(RunsCsv::new(w, m, min_perigee_km, Precision::Exact)?.named(p))
-            }
-        };
+        let user = user
+            .map(|(p, f)| RecordsOut::create(m, p, f, Precision::Report, min_perigee_km))
+            .transpose()?;
+        let records = records
+            .map(|(p, f)| RecordsOut::create(m, p, f, Precision::Exact, min_perigee_km))
+            .transpose()?;
         Ok(Sinks {
             csv,
+            user,
             records,
             acc: BatchAccumulator::new(min_perigee_km),
         })
@@ -237,6 +342,9 @@ impl Sinks {
     fn push(&mut self, r: RunRecord) -> Result<()> {
         self.acc.push(&r);
         if let Some(w) = &mut self.records {
+            w.row(&r)?;
+        }
+        if let Some(w) = &mut self.user {
             w.row(&r)?;
         }
         if let Some(w) = &mut self.csv {
@@ -249,7 +357,10 @@ impl Sinks {
     /// accumulator. Dropped instead (an error, an interrupt), the temporaries are removed.
     fn finish(self) -> Result<BatchAccumulator> {
         if let Some(w) = self.records {
-            commit(w.finish()?)?;
+            w.commit()?;
+        }
+        if let Some(w) = self.user {
+            w.commit()?;
         }
         match self.csv.map(RunsCsv::finish).transpose()? {
             Some(CsvOut::File(w)) => commit(w)?,
@@ -339,7 +450,7 @@ fn remove_stale_temporaries(dir: &std::path::Path) {
     };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        let ours = [RECORDS, MISSION_COPY, MANIFEST]
+        let ours = [RECORDS, vsb::mc::parquet::RECORDS, MISSION_COPY, MANIFEST]
             .iter()
             .any(|f| name.starts_with(&format!(".{f}.")));
         if ours && name.ends_with(".tmp") {
@@ -405,7 +516,11 @@ pub fn run_merge(a: &MergeArgs) -> Result<String> {
         guided: first.guided,
     };
     let min_perigee_km = first.min_perigee_km_for_orbit;
-    let mut sinks = Sinks::new(&mission, &a.csv, None, min_perigee_km)?;
+    let user = match &a.records {
+        Some(p) => Some((p.as_path(), RecordsFormat::of_file(a.format, p)?)),
+        None => None,
+    };
+    let mut sinks = Sinks::new(&mission, &a.csv, user, None, min_perigee_km)?;
     match merge::for_each_record(&shards, &mut |r| sinks.push(r)) {
         Err(e) if is_stdout(&a.csv) && broken_pipe(&e) => return Ok(String::new()),
         r => r?,
@@ -441,6 +556,21 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
         return Ok(answer);
     }
     refuse_two_stdouts(&a.csv, a.json)?;
+    let user_records = match &a.records {
+        Some(p) => Some((p.as_path(), RecordsFormat::of_file(a.format, p)?)),
+        None => None,
+    };
+    let shard_format = a.format.unwrap_or(RecordsFormat::Csv);
+    if a.format.is_some() && a.records.is_none() && a.out.is_none() {
+        return Err(Error::Invalid(
+            "--format selects the format of --records FILE or of a shard's --out DIR (--csv is \
+             always CSV): give one of them"
+                .into(),
+        ));
+    }
+    if a.out.is_some() {
+        shard_format.check("--out")?;
+    }
     let n = match (a.n, &a.runs) {
         (Some(_), Some(RunsArg::Count(_))) => {
             return Err(Error::Invalid(
@@ -492,9 +622,9 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
         }
         _ => None,
     };
-    if a.run.is_some() && (range.is_some() || a.out.is_some()) {
+    if a.run.is_some() && (range.is_some() || a.out.is_some() || a.records.is_some()) {
         return Err(Error::Invalid(
-            "--run I replays one run: it takes no --shard, --runs A..B or --out".into(),
+            "--run I replays one run: it takes no --shard, --runs A..B, --out or --records".into(),
         ));
     }
     if a.out.is_some() && is_stdout(&a.out) {
@@ -625,12 +755,32 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
                 .iter()
                 .map(|d| d.name.clone())
                 .collect(),
-            records: vsb::mc::shard::RECORDS.into(),
+            records: match shard_format {
+                RecordsFormat::Csv => vsb::mc::shard::RECORDS,
+                RecordsFormat::Parquet => vsb::mc::parquet::RECORDS,
+            }
+            .into(),
             failed_runs: 0,
             threads,
             wall_time_s: 0.0,
         };
         if let Some(old) = Manifest::read(dir)? {
+            if old.same_shard(&m) && old.records != m.records {
+                return Err(Error::Invalid(format!(
+                    "{}: runs {}..{} of this study are done, with their records in {}, not {}: \
+                     give --format {} (or remove the directory to fly the shard again)",
+                    dir.display(),
+                    m.first_run,
+                    m.end_run,
+                    old.records,
+                    m.records,
+                    if old.records == vsb::mc::parquet::RECORDS {
+                        "parquet"
+                    } else {
+                        "csv"
+                    }
+                )));
+            }
             if old.same_shard(&m) {
                 eprintln!(
                     "{}: runs {}..{} of this study are done ({} matches); nothing to do",
@@ -658,10 +808,27 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
             source: e,
         })?;
         remove_stale_temporaries(dir);
+        // A shard killed after its records but before its manifest, last flown in the other
+        // format: its records go, so the directory holds one record file.
+        let other = if m.records == vsb::mc::shard::RECORDS {
+            vsb::mc::parquet::RECORDS
+        } else {
+            vsb::mc::shard::RECORDS
+        };
+        let _ = std::fs::remove_file(dir.join(other));
         manifest = Some((m, text));
     }
-    let records_path = a.out.as_ref().map(|d| d.join(vsb::mc::shard::RECORDS));
-    let mut sinks = Sinks::new(&mission, &a.csv, records_path.as_deref(), min_perigee_km)?;
+    let records_path = match &manifest {
+        Some((m, _)) => a.out.as_ref().map(|d| d.join(&m.records)),
+        None => None,
+    };
+    let mut sinks = Sinks::new(
+        &mission,
+        &a.csv,
+        user_records,
+        records_path.as_deref().map(|p| (p, shard_format)),
+        min_perigee_km,
+    )?;
     let show = std::io::stderr().is_terminal();
     let bar = if show {
         let b = indicatif::ProgressBar::new(runs.end - runs.start);

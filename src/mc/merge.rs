@@ -310,7 +310,19 @@ pub fn for_each_record(
     for s in shards {
         let path: PathBuf = Path::new(&s.dir).join(&s.manifest.records);
         let mut next = s.manifest.first_run;
-        read_records(&path, &s.manifest.dispersions, &mut |r| {
+        let read = match s.manifest.records.as_str() {
+            crate::mc::shard::RECORDS => read_records,
+            crate::mc::parquet::RECORDS => crate::mc::parquet::read_records,
+            other => {
+                return Err(Error::Invalid(format!(
+                    "{}: records {other:?}: this vsb reads {} or {}",
+                    s.dir.join(MANIFEST).display(),
+                    crate::mc::shard::RECORDS,
+                    crate::mc::parquet::RECORDS
+                )))
+            }
+        };
+        read(&path, &s.manifest.dispersions, &mut |r| {
             if r.index != next || next >= s.manifest.end_run {
                 return Err(Error::Invalid(format!(
                     "{}: holds run {} where run {next} was expected (runs {}..{}): the record \

@@ -5,6 +5,7 @@
 pub mod apply;
 pub mod batch;
 pub mod merge;
+pub mod parquet;
 pub mod records;
 pub mod shard;
 pub mod sobol;
