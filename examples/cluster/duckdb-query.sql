@@ -1,7 +1,8 @@
--- Queries over the shard directories' exact per-run records (study/shard-*/records.csv, one
--- row per run: the run index, each dispersed input in its unit, the outputs, outcome,
--- error_kind, error). Every number is written in its shortest round-trip form, so these are
--- the exact doubles vsb computed.
+-- Queries over the shard directories' exact per-run records (study/shard-*/records.csv, or
+-- records.parquet with --format parquet; one row per run: the run index, each dispersed input
+-- in its unit, the outputs, outcome, error_kind, error). Every number is written in its
+-- shortest round-trip form (Parquet: as the double itself), so these are the exact doubles vsb
+-- computed.
 --
 --   duckdb < examples/cluster/duckdb-query.sql
 
@@ -10,6 +11,15 @@
 CREATE VIEW runs AS
 SELECT * FROM read_csv('study/shard-*/records.csv', header = true, nullstr = '',
                        types = {'run': 'UBIGINT'});
+
+-- Shards flown with `--format parquet` (a vsb built with the parquet feature) hold
+-- records.parquet instead: the same columns, typed in the file (run UBIGINT, inputs and outputs
+-- DOUBLE, NULL where the CSV is empty), read without any options. Use this view instead:
+--
+--   CREATE VIEW runs AS SELECT * FROM read_parquet('study/shard-*/records.parquet');
+--
+-- (or both: SELECT * FROM read_csv(…) UNION ALL SELECT * FROM read_parquet(…) for a study whose
+-- shards were flown in both formats.)
 
 -- Outcomes and failure kinds.
 SELECT outcome, error_kind, count(*) AS runs,
