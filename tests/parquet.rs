@@ -201,6 +201,8 @@ mod with_feature {
             "--seed",
             "5",
             "--guided",
+            "--threads",
+            "2",
             "--json",
             "--csv",
             s(&a_csv),
@@ -222,6 +224,23 @@ mod with_feature {
         };
         let failed = compare(&a_pq, &a_csv, Some(&report));
         assert!(failed > 50, "{failed}");
+        // Same seed, same bytes at any thread count.
+        let t1 = dir.path().join("t1.parquet");
+        let o = vsb(&[
+            "montecarlo",
+            s(&m),
+            "-n",
+            "3000",
+            "--seed",
+            "5",
+            "--guided",
+            "--threads",
+            "1",
+            "--records",
+            s(&t1),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(std::fs::read(&t1).unwrap() == std::fs::read(&a_pq).unwrap());
         // Three shards, the middle one as Parquet; merged to CSV and Parquet.
         let mut dirs = Vec::new();
         for k in 0..3 {
