@@ -489,3 +489,47 @@ fn normal_quantile_and_incomplete_beta_against_closed_forms() {
         assert!((incomplete_beta(p, 1.0, x) - x.powf(p)).abs() < 1e-13);
     }
 }
+
+#[test]
+fn value_only_statistics_equal_those_of_sorted_run_value_pairs() {
+    // Oracle: the definition, computed independently here — sort the (run, value) pairs by
+    // (value, run): the first pair names the minimum's run, the first pair with the largest
+    // value the maximum's run, and the order statistics are the sorted values. The library
+    // keeps only the values (8 B a run, not 16) and finds the runs in a separate pass; it must
+    // agree to the bit, with ties at both extremes, NaN and infinities left out, and the
+    // pairs given out of run order.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut v: Vec<(u64, f64)> = (0..5000u64)
+        .map(|i| {
+            let x: f64 = rng.sample(StandardNormal);
+            // Rounded to 1/8 so that values repeat (ties), extremes included.
+            (i * 7 + 3, (x * 8.0).round() / 8.0)
+        })
+        .collect();
+    let lo = v.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = v.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    v.push((1, lo)); // a second, earlier run at the minimum
+    v.push((2, hi)); // and at the maximum
+    v.push((0, f64::NAN));
+    v.push((5, f64::INFINITY));
+    v.reverse();
+    let mut pairs: Vec<(u64, f64)> = v.iter().copied().filter(|p| p.1.is_finite()).collect();
+    pairs.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+    let xs: Vec<f64> = pairs.iter().map(|p| p.1).collect();
+    let d = distribution(&v, 0.9).unwrap();
+    assert_eq!(d.runs, xs.len() as u64);
+    assert_eq!((d.min_run, d.max_run), (1, 2));
+    assert_eq!(pairs[0].0, 1);
+    for b in &d.percentiles {
+        let q = b.percent / 100.0;
+        let h = (xs.len() - 1) as f64 * q;
+        let (i, f) = (h.floor() as usize, h - h.floor());
+        let est = xs[i] + f * (xs[(i + 1).min(xs.len() - 1)] - xs[i]);
+        assert_eq!(b.estimate.to_bits(), est.to_bits(), "{}", b.percent);
+        let side = 0.5 * (1.0 + 0.9);
+        let r = lower_rank(xs.len() as u64, q, side).unwrap();
+        let s = upper_rank(xs.len() as u64, q, side).unwrap();
+        assert_eq!(b.lower, Some(xs[r as usize - 1]));
+        assert_eq!(b.upper, Some(xs[s as usize - 1]));
+    }
+}

@@ -16,11 +16,11 @@ use crate::dispersion::Dispersion;
 use crate::error::{DispersionError, Error, ErrorKind, Result};
 use crate::mc::apply::{apply, nominal};
 use crate::mc::stats::binomial::{OrbitProbability, DEFAULT_CONFIDENCE};
-use crate::mc::stats::ellipse::{ImpactEllipse, Impacts};
-use crate::mc::stats::order::Distribution;
-use crate::mc::stats::sensitivity::ResultSensitivity;
+use crate::mc::stats::ellipse::{impact_ellipse, ImpactEllipse, Impacts, MAX_IMPACT_OBJECTS};
+use crate::mc::stats::order::{distribution_sorted, extreme_runs, Distribution};
+use crate::mc::stats::sensitivity::{ranks, sensitivity_ranked, ResultSensitivity};
 use crate::mc::stats::sobol::ResultSobol;
-use crate::mc::stats::{study, summarize, wilson_interval, Summary, Z_95};
+use crate::mc::stats::{finite_sorted, study, summarize_sorted, wilson_interval, Summary, Z_95};
 use crate::mission::Mission;
 use crate::sim::{FlyOptions, Simulation, Until};
 use rand::SeedableRng;
@@ -522,37 +522,112 @@ impl BatchAccumulator {
         }
     }
 
-    /// The successful runs as records for the study statistics ([`study`]): index, inputs
-    /// re-drawn from `(seed, index)` ([`draw_inputs`]), outputs and impacts (the solved
-    /// ignition delay, which no statistic reads, is left out).
-    fn successful_records(&self, m: &Mission, seed: u64, most: usize) -> Vec<RunRecord> {
-        let mut impacts = self.impacts.iter().peekable();
-        self.successful_runs()
-            .take(most)
+    /// The run index of each successful run, in push order.
+    fn success_indices(&self) -> impl Iterator<Item = u64> + '_ {
+        self.spans
+            .iter()
+            .flat_map(|s| s.clone())
             .enumerate()
-            .map(|(j, (index, o))| {
-                let imp = match impacts.peek() {
-                    Some((k, imp)) if *k == j as u64 => {
-                        let imp = *imp;
-                        impacts.next();
-                        imp
-                    }
-                    _ => Impacts::default(),
-                };
-                RunRecord {
+            .filter(|(k, _)| (self.ok[k / 64] >> (k % 64)) & 1 == 1)
+            .map(|(_, i)| i)
+    }
+
+    /// The stored output column `j` of [`study::RESULTS`] (one value per success, push order).
+    fn output_column(&self, j: usize) -> &[f64] {
+        match j {
+            0 => &self.perigee_km,
+            1 => &self.apogee_km,
+            2 => &self.speed_m_s,
+            _ => &self.fpa_deg,
+        }
+    }
+
+    /// The impact slots that came down in at least one successful run.
+    fn impact_slots(&self) -> Vec<usize> {
+        (0..MAX_IMPACT_OBJECTS)
+            .filter(|&k| self.impacts.iter().any(|(_, imp)| imp.0[k].is_some()))
+            .collect()
+    }
+
+    /// The impact range from the site of slot `k`, km, per success in push order (NaN where
+    /// the object did not come down): the column [`study::result_columns`] builds.
+    fn impact_range_column(&self, m: &Mission, k: usize) -> Vec<f64> {
+        let (lat0, lon0) = (m.latitude_rad, m.longitude_rad);
+        let mut col = vec![f64::NAN; self.perigee_km.len()];
+        for (j, imp) in &self.impacts {
+            if let Some((la, lo)) = imp.0[k] {
+                col[*j as usize] = crate::sim::great_circle_m(lat0, lon0, la, lo) / 1e3;
+            }
+        }
+        col
+    }
+
+    /// The impact points `(run, latitude, longitude)` of slot `k`, in push order.
+    fn impact_points(&self, k: usize) -> Vec<(u64, f64, f64)> {
+        let mut impacts = self.impacts.iter().peekable();
+        let mut pts = Vec::new();
+        for (j, i) in self.success_indices().enumerate() {
+            let Some((o, imp)) = impacts.peek() else {
+                break;
+            };
+            if *o == j as u64 {
+                if let Some((la, lo)) = imp.0[k] {
+                    pts.push((i, la, lo));
+                }
+                impacts.next();
+            }
+        }
+        pts
+    }
+
+    /// The successful runs that carry impact points, as records (index, no inputs, outputs,
+    /// impacts), in push order: what the impact maps of `vsb montecarlo` draw.
+    pub fn impact_records(&self) -> Vec<RunRecord> {
+        let mut impacts = self.impacts.iter().peekable();
+        let mut out = Vec::with_capacity(self.impacts.len());
+        for (j, (index, o)) in self.successful_runs().enumerate() {
+            let Some((k, imp)) = impacts.peek() else {
+                break;
+            };
+            if *k == j as u64 {
+                out.push(RunRecord {
                     index,
-                    inputs: draw_inputs(m, &m.dispersions, seed, index).unwrap_or_default(),
+                    inputs: Vec::new(),
                     result: Ok(RunOutput {
                         perigee_altitude_km: o[0],
                         apogee_altitude_km: o[1],
                         burnout_speed_inertial_m_s: o[2],
                         burnout_flight_path_angle_deg: o[3],
                         solved_ignition_delay_s: None,
-                        impacts: imp,
+                        impacts: *imp,
                     }),
+                });
+                impacts.next();
+            }
+        }
+        out
+    }
+
+    /// The dispersed inputs of the first `most` successful runs, re-drawn from `(seed,
+    /// index)` ([`draw_inputs`]), as one column per dispersion, and the positions (among the
+    /// successes) of the runs kept — all of them, unless a draw failed (it cannot for a run
+    /// that succeeded).
+    fn input_columns(&self, m: &Mission, seed: u64, most: usize) -> (Vec<Vec<f64>>, Vec<usize>) {
+        let nd = m.dispersions.len();
+        let p = most.min(self.perigee_km.len());
+        let mut x: Vec<Vec<f64>> = (0..nd).map(|_| Vec::with_capacity(p)).collect();
+        let mut kept = Vec::with_capacity(p);
+        for (j, i) in self.success_indices().take(p).enumerate() {
+            if let Ok(v) = draw_inputs(m, &m.dispersions, seed, i) {
+                if v.len() == nd {
+                    for (c, xv) in x.iter_mut().zip(v) {
+                        c.push(xv);
+                    }
+                    kept.push(j);
                 }
-            })
-            .collect()
+            }
+        }
+        (x, kept)
     }
 
     /// The summary of the runs pushed at the default confidence; `wall_time_s` is left 0 for
@@ -562,36 +637,63 @@ impl BatchAccumulator {
     }
 
     /// The summary of the runs pushed, its bounds at `confidence` (0 < c < 1).
+    ///
+    /// Memory beyond the accumulator's own 32 B per success: one sorted copy of one result
+    /// column at a time (8 B per success; the extremes' runs are found in a separate pass, so
+    /// no (run, value) pairs are stored), and for the sensitivities the inputs of the first
+    /// [`SENSITIVITY_MAX_RUNS`] successes with their ranks (16 B per input and run, ≤ 1.6 MB
+    /// per input whatever N).
     pub fn summary_at(&self, m: &Mission, b: &Batch, confidence: f64) -> McSummary {
-        // The result columns of every success: from the stored outputs (32 B a run), or with
-        // impacts flown (a study kept in memory anyway) from the records with their impacts.
-        let (cols, impact_ellipses) = if self.impacts.is_empty() {
-            let cols: Vec<(String, Vec<(u64, f64)>)> = study::RESULTS
-                .iter()
-                .enumerate()
-                .map(|(j, (key, _))| {
-                    let col = self.successful_runs().map(|(i, o)| (i, o[j])).collect();
-                    (key.to_string(), col)
-                })
-                .collect();
-            (cols, Vec::new())
-        } else {
-            let records = self.successful_records(m, b.seed, usize::MAX);
-            (
-                study::result_columns(m, &records),
-                study::impact_ellipses(m, &records),
-            )
-        };
         // Sensitivities on the first SENSITIVITY_MAX_RUNS successes in run order (all of them
-        // in a study of up to 10⁵ runs): their inputs are re-drawn, and every input column is
-        // held with its ranks.
-        let prefix = self.successful_records(m, b.seed, SENSITIVITY_MAX_RUNS);
-        let prefix_cols: Vec<(String, Vec<(u64, f64)>)> = cols
+        // in a study of up to 10⁵ runs): their inputs re-drawn, ranked once for every result.
+        let names: Vec<String> = m.dispersions.iter().map(|d| d.name.clone()).collect();
+        let (x, kept) = if names.is_empty() {
+            (Vec::new(), Vec::new())
+        } else {
+            self.input_columns(m, b.seed, SENSITIVITY_MAX_RUNS)
+        };
+        let x_ranks: Vec<Vec<f64>> = x.iter().map(|c| ranks(c)).collect();
+        let mut distribution = std::collections::BTreeMap::new();
+        let mut sensitivity = std::collections::BTreeMap::new();
+        let mut summaries: [Option<Summary>; 4] = [None; 4];
+        let mut fold = |key: String, col: &[f64], summary: Option<&mut Option<Summary>>| {
+            let sorted = finite_sorted(col);
+            if let Some(s) = summary {
+                *s = summarize_sorted(&sorted);
+            }
+            let ext = extreme_runs(self.success_indices().zip(col.iter().copied()));
+            if let Some((lo, hi)) = ext {
+                if let Some(d) = distribution_sorted(&sorted, lo, hi, confidence) {
+                    distribution.insert(key.clone(), d);
+                }
+            }
+            drop(sorted);
+            if !names.is_empty() {
+                let y: Vec<f64> = kept.iter().map(|&j| col[j]).collect();
+                sensitivity.insert(key, sensitivity_ranked(&names, &x, Some(&x_ranks), &y));
+            }
+        };
+        for (j, s) in summaries.iter_mut().enumerate() {
+            fold(
+                study::RESULTS[j].0.to_string(),
+                self.output_column(j),
+                Some(s),
+            );
+        }
+        let slots = self.impact_slots();
+        for &k in &slots {
+            let col = self.impact_range_column(m, k);
+            fold(study::impact_range_key(k), &col, None);
+        }
+        drop((x, x_ranks, kept));
+        let (lat0, lon0) = (m.latitude_rad, m.longitude_rad);
+        let impact_ellipses: Vec<ImpactEllipse> = slots
             .iter()
-            .map(|(k, v)| (k.clone(), v[..prefix.len().min(v.len())].to_vec()))
+            .filter_map(|&k| {
+                impact_ellipse(&Impacts::object_name(k), &self.impact_points(k), lat0, lon0)
+            })
             .collect();
-        let sensitivity = study::sensitivities(m, &prefix, &prefix_cols);
-        drop(prefix);
+        let [perigee, apogee, speed, fpa] = summaries;
         let n = self.runs;
         let (lo, hi) = wilson_interval(self.orbits, n, Z_95);
         let mut failure_reasons: Vec<(String, u64)> = self
@@ -614,15 +716,15 @@ impl BatchAccumulator {
             },
             orbit_fraction_ci95: [lo, hi],
             min_perigee_km_for_orbit: self.min_perigee_km,
-            perigee_altitude_km: summarize(&self.perigee_km),
-            apogee_altitude_km: summarize(&self.apogee_km),
-            burnout_speed_inertial_m_s: summarize(&self.speed_m_s),
-            burnout_flight_path_angle_deg: summarize(&self.fpa_deg),
+            perigee_altitude_km: perigee,
+            apogee_altitude_km: apogee,
+            burnout_speed_inertial_m_s: speed,
+            burnout_flight_path_angle_deg: fpa,
             dispersions: m.dispersions.iter().map(|d| d.name.clone()).collect(),
             failure_reasons,
             failure_runs: self.failure_runs.clone(),
             orbit_probability: OrbitProbability::new(self.orbits, n, confidence),
-            distribution: study::distributions(&cols, confidence),
+            distribution,
             sensitivity,
             impact_ellipses,
             sobol: None,

@@ -53,11 +53,24 @@ pub fn quantile_sorted(sorted: &[f64], q: f64) -> f64 {
 
 /// Summary of the finite values of `xs` (`None` when there are none).
 pub fn summarize(xs: &[f64]) -> Option<Summary> {
+    summarize_sorted(&finite_sorted(xs))
+}
+
+/// The finite values of `xs`, sorted ascending (by [`f64::total_cmp`]): the one copy (8 B a
+/// value) that [`summarize_sorted`] and [`order::distribution_sorted`] both read.
+pub fn finite_sorted(xs: &[f64]) -> Vec<f64> {
     let mut v: Vec<f64> = xs.iter().copied().filter(|x| x.is_finite()).collect();
+    // Unstable is enough: values equal under total_cmp have the same bits.
+    v.sort_unstable_by(f64::total_cmp);
+    v
+}
+
+/// [`summarize`] of values already finite and sorted ascending ([`finite_sorted`]); the sums
+/// run in sorted order.
+pub fn summarize_sorted(v: &[f64]) -> Option<Summary> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(f64::total_cmp);
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
     let var = if v.len() > 1 {
@@ -69,11 +82,11 @@ pub fn summarize(xs: &[f64]) -> Option<Summary> {
         mean,
         std: var.sqrt(),
         min: v[0],
-        p01: quantile_sorted(&v, 0.01),
-        p05: quantile_sorted(&v, 0.05),
-        p50: quantile_sorted(&v, 0.50),
-        p95: quantile_sorted(&v, 0.95),
-        p99: quantile_sorted(&v, 0.99),
+        p01: quantile_sorted(v, 0.01),
+        p05: quantile_sorted(v, 0.05),
+        p50: quantile_sorted(v, 0.50),
+        p95: quantile_sorted(v, 0.95),
+        p99: quantile_sorted(v, 0.99),
         max: v[v.len() - 1],
     })
 }

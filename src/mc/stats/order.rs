@@ -113,40 +113,67 @@ pub fn skewness(v: &[f64]) -> Option<f64> {
 }
 
 /// The statistics of `(run, value)` pairs (non-finite values left out; `None` if none is
-/// left), with intervals at `confidence`.
+/// left), with intervals at `confidence`. The extremes name the smallest run index that
+/// produced them.
 pub fn distribution(values: &[(u64, f64)], confidence: f64) -> Option<Distribution> {
-    let mut v: Vec<(u64, f64)> = values
-        .iter()
-        .copied()
-        .filter(|(_, x)| x.is_finite())
-        .collect();
-    if v.is_empty() {
+    let (min_run, max_run) = extreme_runs(values.iter().copied())?;
+    let xs: Vec<f64> = values.iter().map(|p| p.1).collect();
+    distribution_sorted(&super::finite_sorted(&xs), min_run, max_run, confidence)
+}
+
+/// The smallest run index holding the smallest finite value and the smallest holding the
+/// largest, in one pass over `(run, value)` pairs in any order (`None` without a finite
+/// value): what a sort of the pairs by (value, run) would put first and first among the
+/// largest, without storing the pairs.
+pub fn extreme_runs(values: impl Iterator<Item = (u64, f64)>) -> Option<(u64, u64)> {
+    use std::cmp::Ordering::{Equal, Greater, Less};
+    let mut ext: Option<((u64, f64), (u64, f64))> = None;
+    for (i, x) in values.filter(|p| p.1.is_finite()) {
+        match &mut ext {
+            None => ext = Some(((i, x), (i, x))),
+            Some((lo, hi)) => {
+                match x.total_cmp(&lo.1) {
+                    Less => *lo = (i, x),
+                    Equal if i < lo.0 => lo.0 = i,
+                    _ => {}
+                }
+                match x.total_cmp(&hi.1) {
+                    Greater => *hi = (i, x),
+                    Equal if i < hi.0 => hi.0 = i,
+                    _ => {}
+                }
+            }
+        }
+    }
+    ext.map(|(lo, hi)| (lo.0, hi.0))
+}
+
+/// [`distribution`] of finite values sorted ascending ([`super::finite_sorted`]) whose
+/// extremes came from the runs `min_run` and `max_run` ([`extreme_runs`]).
+pub fn distribution_sorted(
+    xs: &[f64],
+    min_run: u64,
+    max_run: u64,
+    confidence: f64,
+) -> Option<Distribution> {
+    if xs.is_empty() {
         return None;
     }
-    // Ties broken by run index, so the extremes name the first run that produced them.
-    v.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-    let xs: Vec<f64> = v.iter().map(|p| p.1).collect();
     let n = xs.len() as u64;
-    let min_run = v[0].0;
-    let max_x = xs[xs.len() - 1];
-    let max_run = v
-        .iter()
-        .find(|p| p.1.total_cmp(&max_x).is_eq())
-        .map_or(v[v.len() - 1].0, |p| p.0);
     let side = 0.5 * (1.0 + confidence);
     let percentiles = BOUNDED_PERCENTILES
         .iter()
         .map(|&percent| (percent, percent / 100.0))
         .map(|(percent, q)| PercentileBound {
             percent,
-            estimate: quantile_sorted(&xs, q),
+            estimate: quantile_sorted(xs, q),
             lower: lower_rank(n, q, side).map(|r| xs[r as usize - 1]),
             upper: upper_rank(n, q, side).map(|s| xs[s as usize - 1]),
         })
         .collect();
     Some(Distribution {
         runs: n,
-        skewness: skewness(&xs),
+        skewness: skewness(xs),
         min_run,
         max_run,
         confidence,
