@@ -635,3 +635,237 @@ fn a_non_default_orbit_threshold_and_guidance_survive_shard_and_merge() {
         Some(201.234_567_890_123_45)
     );
 }
+
+/// The readable summary without its wall time (the one machine-dependent figure; threads
+/// are the same when every process is given `--threads 2`).
+fn study_text(stdout: &[u8]) -> String {
+    let t = String::from_utf8_lossy(stdout).into_owned();
+    t.lines()
+        .map(|l| match l.find(", wall time ") {
+            Some(i) => &l[..i],
+            None => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+const SUBORBITAL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/missions/vsb30.toml");
+
+#[test]
+fn an_impact_study_shards_and_merges_to_the_single_process_study() {
+    // Oracle: the single-process study of the suborbital VSB-30 (every run flown to impact,
+    // spent stages too): its text, JSON (but wall_time_s, threads), GeoJSON and KML. The shard
+    // records carry each object's impact point to the bit, so the merged impact ellipses,
+    // impact-range percentiles and sensitivities are the same numbers.
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let base = [
+        "montecarlo",
+        SUBORBITAL,
+        "-n",
+        "61",
+        "--seed",
+        "9",
+        "--threads",
+        "2",
+    ];
+    let mut a = base.to_vec();
+    let (g1, k1) = (p.join("one.geojson"), p.join("one.kml"));
+    a.extend(["--json", "--geojson", s(&g1), "--kml", s(&k1)]);
+    let one = vsb(&a);
+    assert!(one.status.success(), "{}", stderr(&one));
+    let j1 = study_json(&one.stdout);
+    assert!(
+        j1["impact_ellipses"]
+            .as_array()
+            .is_some_and(|e| e.len() >= 2),
+        "the study has impact ellipses to compare: {}",
+        j1["impact_ellipses"]
+    );
+    let t1 = vsb(&base);
+    assert!(t1.status.success(), "{}", stderr(&t1));
+    let mut dirs = Vec::new();
+    for k in 0..3 {
+        let out = p.join(format!("s{k}"));
+        let shard = format!("{k}/3");
+        let mut a = base.to_vec();
+        a.extend(["--shard", &shard, "--out", s(&out)]);
+        let o = vsb(&a);
+        assert!(o.status.success(), "shard {k}: {}", stderr(&o));
+        let m: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("shard.json")).unwrap()).unwrap();
+        // VSB-30: two stages, so slots payload, stage 1, stage 2.
+        assert_eq!(m["impact_objects"], 3, "{m}");
+        let head = std::fs::read_to_string(out.join("records.csv")).unwrap();
+        let head = head.lines().next().unwrap().to_string();
+        assert!(
+            head.ends_with(
+                "payload_impact_latitude_rad,payload_impact_longitude_rad,payload_impact_range_km,\
+                 stage1_impact_latitude_rad,stage1_impact_longitude_rad,stage1_impact_range_km,\
+                 stage2_impact_latitude_rad,stage2_impact_longitude_rad,stage2_impact_range_km"
+            ),
+            "{head}"
+        );
+        dirs.push(out);
+    }
+    let (g2, k2) = (p.join("merged.geojson"), p.join("merged.kml"));
+    let mut a = vec!["montecarlo", "merge"];
+    a.extend(dirs.iter().map(|d| s(d)));
+    a.extend(["--json", "--geojson", s(&g2), "--kml", s(&k2)]);
+    let merged = vsb(&a);
+    assert!(merged.status.success(), "{}", stderr(&merged));
+    assert_eq!(study_json(&merged.stdout), j1);
+    assert!(std::fs::read(&g1).unwrap() == std::fs::read(&g2).unwrap());
+    assert!(std::fs::read(&k1).unwrap() == std::fs::read(&k2).unwrap());
+    let mut a = vec!["montecarlo", "merge"];
+    a.extend(dirs.iter().map(|d| s(d)));
+    let t2 = vsb(&a);
+    assert!(t2.status.success(), "{}", stderr(&t2));
+    assert_eq!(study_text(&t2.stdout), study_text(&t1.stdout));
+    assert!(study_text(&t1.stdout).contains("impacts"));
+}
+
+#[test]
+fn the_confidence_travels_in_the_manifest_and_merge_can_override_it() {
+    // Oracle: single-process studies at the same confidences (the bounds are order
+    // statistics of the same records, so any confidence is exact after the merge).
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let base = ["montecarlo", "-n", "120", "--seed", "4"];
+    let single_at = |c: &str| {
+        let mut a = base.to_vec();
+        a.extend(["--json", "--confidence", c]);
+        let o = vsb(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        study_json(&o.stdout)
+    };
+    let shard = |k: u64, c: &str, out: &Path| {
+        let spec = format!("{k}/2");
+        let mut a = base.to_vec();
+        a.extend(["--confidence", c, "--shard", &spec, "--out", s(out)]);
+        let o = vsb(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let dirs = [p.join("a0"), p.join("a1")];
+    shard(0, "0.9", &dirs[0]);
+    shard(1, "0.9", &dirs[1]);
+    let merge_json = |extra: &[&str], dirs: &[PathBuf]| {
+        let mut a = vec!["montecarlo", "merge"];
+        a.extend(dirs.iter().map(|d| s(d)));
+        a.push("--json");
+        a.extend(extra);
+        vsb(&a)
+    };
+    let o = merge_json(&[], &dirs);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j = study_json(&o.stdout);
+    assert_eq!(j, single_at("0.9"));
+    assert_eq!(j["orbit_probability"]["confidence"], 0.9);
+    let o = merge_json(&["--confidence", "0.99"], &dirs);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(study_json(&o.stdout), single_at("0.99"));
+    // Shard 1 flown again at another confidence: done (same records), its manifest updated;
+    // the merge then refuses the disagreement, naming both directories, unless overridden.
+    let again = shard(1, "0.8", &dirs[1]);
+    assert!(stderr(&again).contains("now records"), "{}", stderr(&again));
+    let o = merge_json(&[], &dirs);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("0.9 in")
+            && e.contains("0.8 in")
+            && e.contains(s(&dirs[0]))
+            && e.contains(s(&dirs[1])),
+        "{e}"
+    );
+    assert!(e.contains("--confidence"), "{e}");
+    let o = merge_json(&["--confidence", "0.9"], &dirs);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(study_json(&o.stdout), single_at("0.9"));
+    // An out-of-range override is bad input.
+    let o = merge_json(&["--confidence", "1.5"], &dirs);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn a_sobol_study_is_refused_sharding_with_the_reason() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("x");
+    let o = vsb(&[
+        "montecarlo",
+        "-n",
+        "30",
+        "--sobol",
+        "--shard",
+        "0/2",
+        "--out",
+        s(&out),
+    ]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("--sobol") && e.contains("Saltelli"), "{e}");
+    assert!(!out.exists());
+}
+
+/// The peak resident set of this process, bytes (Linux `VmHWM`).
+fn peak_rss_bytes() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let l = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = l.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+#[test]
+#[ignore = "memory of a 10⁷-run summary: ~40 s in release; run with --ignored"]
+fn the_summary_of_ten_million_runs_fits_in_a_gigabyte() {
+    // What `vsb montecarlo -n 10000000` holds beyond the flights (which stream): the
+    // accumulator of 10⁷ records and the summary computed from it, with the real mission's
+    // dispersions (the sensitivities re-draw their inputs). The records' outputs are
+    // synthetic (a flight costs ~80 µs, 10⁷ of them ~15 min of two cores), one in 1000 a
+    // failure; only their number matters to the memory. Goal of issue 11: < 1 GB.
+    use vsb::mc::batch::{Batch, BatchAccumulator, RunFailure, RunOutput, RunRecord};
+    let text = std::fs::read_to_string("missions/vsb30-3.toml").unwrap();
+    let m = vsb::Mission::parse(&text, None).unwrap();
+    let n: u64 = 10_000_000;
+    let b = Batch {
+        runs: n,
+        seed: 1,
+        threads: 2,
+        guided: false,
+    };
+    let mut acc = BatchAccumulator::new(150.0);
+    for i in 0..n {
+        let x = ((i.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64) / (1u64 << 53) as f64;
+        let result = if i % 1000 == 999 {
+            Err(RunFailure {
+                kind: vsb::error::ErrorKind::NoLiftoff,
+                message: "no lift-off".into(),
+            })
+        } else {
+            Ok(RunOutput {
+                perigee_altitude_km: 100.0 + 100.0 * x,
+                apogee_altitude_km: 300.0 + 50.0 * x * x,
+                burnout_speed_inertial_m_s: 7500.0 + x,
+                burnout_flight_path_angle_deg: x - 0.5,
+                solved_ignition_delay_s: None,
+                impacts: Default::default(),
+            })
+        };
+        acc.push(&RunRecord {
+            index: i,
+            inputs: Vec::new(),
+            result,
+        });
+    }
+    let s = acc.summary(&m, &b);
+    assert_eq!(s.runs, n);
+    assert_eq!(s.failed_runs, n / 1000);
+    let peak = peak_rss_bytes().unwrap();
+    eprintln!(
+        "peak RSS {:.0} MB for {n} runs: {:.1} B/run",
+        peak as f64 / 1e6,
+        peak as f64 / n as f64
+    );
+    assert!(peak < 1_000_000_000, "peak RSS {peak} B");
+}

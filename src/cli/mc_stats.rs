@@ -15,7 +15,7 @@ use vsb::sim::{FlyOptions, Simulation, Until};
 use vsb::Mission;
 
 /// A probability strictly between 0 and 1 (`--confidence`, `--runs-needed`).
-fn parse_probability(name: &str, s: &str) -> std::result::Result<f64, String> {
+pub fn parse_probability(name: &str, s: &str) -> std::result::Result<f64, String> {
     match s.trim().parse::<f64>() {
         Ok(v) if v > 0.0 && v < 1.0 => Ok(v),
         _ => Err(format!(

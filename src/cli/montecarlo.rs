@@ -144,6 +144,18 @@ pub struct MergeArgs {
     /// Write the study's SVG figures to this directory (as `vsb montecarlo --plot`).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// Report every interval and bound at confidence C (strictly between 0 and 1) instead of
+    /// the one the shards were flown at (their manifests' `confidence`); exact, as the records
+    /// are kept.
+    #[arg(long, value_name = "C", value_parser = |s: &str| super::mc_stats::parse_probability("--confidence", s))]
+    pub confidence: Option<f64>,
+    /// Write the impact footprint as GeoJSON to FILE (as `vsb montecarlo --geojson`; a study
+    /// whose shards flew impacts).
+    #[arg(long, value_name = "FILE")]
+    pub geojson: Option<PathBuf>,
+    /// Write the impact footprint as KML to FILE (as `vsb montecarlo --kml`).
+    #[arg(long, value_name = "FILE")]
+    pub kml: Option<PathBuf>,
 }
 
 /// Size of the write buffer of each per-run file.
@@ -197,11 +209,13 @@ struct Sinks {
 }
 
 impl Sinks {
+    /// `impact_objects`: the impact slots of the shard records (0: no impacts flown).
     fn new(
         m: &Mission,
         csv: &Option<PathBuf>,
         records: Option<&std::path::Path>,
         min_perigee_km: f64,
+        impact_objects: usize,
     ) -> Result<Sinks> {
         let csv = match csv {
             None => None,
@@ -224,7 +238,10 @@ impl Sinks {
             None => None,
             Some(p) => {
                 let w = std::io::BufWriter::with_capacity(WRITE_BUFFER, AtomicFile::create(p)?);
-                Some(RunsCsv::new(w, m, min_perigee_km, Precision::Exact)?.named(p))
+                Some(
+                    RunsCsv::with_impacts(w, m, min_perigee_km, Precision::Exact, impact_objects)?
+                        .named(p),
+                )
             }
         };
         Ok(Sinks {
@@ -276,21 +293,14 @@ struct Finish<'a> {
     json: bool,
     csv_to_stdout: bool,
     plot: &'a Option<PathBuf>,
-    /// The statistics options (confidence, maps) and, for the outputs that need every record
-    /// (`--sobol`, impact maps), the records and the Sobol indices.
-    stats: Option<&'a super::mc_stats::StatsArgs>,
-    records: &'a [RunRecord],
+    /// The statistics options (confidence, maps) and the Sobol indices (`--sobol`).
+    stats: &'a super::mc_stats::StatsArgs,
     sobol: Option<std::collections::BTreeMap<String, vsb::mc::stats::sobol::ResultSobol>>,
 }
 
 impl Finish<'_> {
     fn output(self, acc: BatchAccumulator, start: std::time::Instant) -> Result<String> {
-        let confidence = self
-            .stats
-            .map_or(vsb::mc::stats::binomial::DEFAULT_CONFIDENCE, |s| {
-                s.confidence
-            });
-        let mut summary = acc.summary_at(self.mission, &self.batch, confidence);
+        let mut summary = acc.summary_at(self.mission, &self.batch, self.stats.confidence);
         summary.sobol = self.sobol;
         summary.wall_time_s = start.elapsed().as_secs_f64();
         let succeeded = acc.runs() - acc.failed_runs();
@@ -307,15 +317,14 @@ impl Finish<'_> {
             let title = format!("{}, {} runs", self.mission.name(), acc.runs());
             vsb::plot::montecarlo_figures(dir, &acc.plot_data(title))?;
         }
-        if let Some(st) = self.stats {
-            super::mc_stats::write_outputs(
-                st,
-                self.mission,
-                self.records,
-                &summary,
-                self.plot.as_deref(),
-            )?;
-        }
+        // The maps draw the impact points the accumulator kept (the runs that came down).
+        super::mc_stats::write_outputs(
+            self.stats,
+            self.mission,
+            &acc.impact_records(),
+            &summary,
+            self.plot.as_deref(),
+        )?;
         if self.csv_to_stdout {
             // `--csv -`: the per-run CSV went to stdout, in place of the summary.
             return Ok(String::new());
@@ -405,7 +414,23 @@ pub fn run_merge(a: &MergeArgs) -> Result<String> {
         guided: first.guided,
     };
     let min_perigee_km = first.min_perigee_km_for_orbit;
-    let mut sinks = Sinks::new(&mission, &a.csv, None, min_perigee_km)?;
+    let stats = super::mc_stats::StatsArgs {
+        confidence: merge::confidence(&shards, a.confidence)?,
+        sobol: false,
+        impacts: false,
+        geojson: a.geojson.clone(),
+        kml: a.kml.clone(),
+        runs_needed: None,
+        allowed_failures: 0,
+    };
+    if first.impact_objects == 0 && (a.geojson.is_some() || a.kml.is_some()) {
+        return Err(Error::Invalid(format!(
+            "--geojson/--kml map impacts, but the shards in {} flew none (fly them with \
+             --impacts, or a suborbital mission)",
+            shards[0].dir.display()
+        )));
+    }
+    let mut sinks = Sinks::new(&mission, &a.csv, None, min_perigee_km, 0)?;
     match merge::for_each_record(&shards, &mut |r| sinks.push(r)) {
         Err(e) if is_stdout(&a.csv) && broken_pipe(&e) => return Ok(String::new()),
         r => r?,
@@ -421,8 +446,7 @@ pub fn run_merge(a: &MergeArgs) -> Result<String> {
         json: a.json,
         csv_to_stdout: is_stdout(&a.csv),
         plot: &a.plot,
-        stats: None,
-        records: &[],
+        stats: &stats,
         sobol: None,
     }
     .output(acc, start)
@@ -582,20 +606,22 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
     };
     super::mc_stats::check(&a.stats, &mission, n)?;
     let run_opts = vsb::mc::batch::RunOptions::for_mission(&mission, a.stats.wants_impacts())?;
-    // `--sobol` and the impact maps need every record in memory (and shard records carry no
-    // impact points yet): such a study runs on one machine.
-    let keep_records = a.stats.sobol || run_opts.impacts;
+    // `--sobol` needs every record in memory and flies a second design (N·(k+1) flights)
+    // after the batch, whose results the shard records do not carry: it runs on one machine.
+    let keep_records = a.stats.sobol;
     if keep_records && (range.is_some() || a.out.is_some()) {
-        return Err(Error::Invalid(format!(
-            "--shard, --runs A..B and --out split a study whose records stream to disk; {} \
-             needs every record on one machine: run it without them",
-            if a.stats.sobol {
-                "--sobol".to_string()
-            } else {
-                format!("a study that flies impacts ({shown} is suborbital, or --impacts, --geojson or --kml was given)")
-            }
-        )));
+        return Err(Error::Invalid(
+            "--sobol cannot be sharded (--shard, --runs A..B, --out): its indices need the \
+             N·(k+1) flights of the Saltelli design beside the batch's N runs, which shard \
+             records do not carry; run the Sobol study on one machine (it is N·(k+2) flights)"
+                .into(),
+        ));
     }
+    let impact_objects = if run_opts.impacts {
+        vsb::mc::records::impact_objects(&mission)
+    } else {
+        0
+    };
     let (runs, shard) = range.unwrap_or((0..n, None));
     // A shard directory: done already (matching manifest), or (re)flown from the start.
     let mut manifest = None;
@@ -620,6 +646,8 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
             shard,
             guided: a.guided,
             min_perigee_km_for_orbit: min_perigee_km,
+            confidence: a.stats.confidence,
+            impact_objects,
             dispersions: mission
                 .dispersions()
                 .iter()
@@ -631,6 +659,28 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
             wall_time_s: 0.0,
         };
         if let Some(old) = Manifest::read(dir)? {
+            if old.same_shard(&m) && old.confidence.to_bits() != m.confidence.to_bits() {
+                // The records do not depend on the confidence: only the manifest changes.
+                let new = Manifest {
+                    confidence: m.confidence,
+                    ..old
+                };
+                let json =
+                    serde_json::to_string_pretty(&new).map_err(|e| Error::Encode(e.to_string()))?;
+                write_atomic(
+                    &dir.join(vsb::mc::shard::MANIFEST),
+                    (json + "\n").as_bytes(),
+                )?;
+                eprintln!(
+                    "{}: runs {}..{} of this study are done; its manifest now records \
+                     --confidence {} (the records do not depend on it)",
+                    dir.display(),
+                    m.first_run,
+                    m.end_run,
+                    m.confidence
+                );
+                return Ok(String::new());
+            }
             if old.same_shard(&m) {
                 eprintln!(
                     "{}: runs {}..{} of this study are done ({} matches); nothing to do",
@@ -661,7 +711,13 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
         manifest = Some((m, text));
     }
     let records_path = a.out.as_ref().map(|d| d.join(vsb::mc::shard::RECORDS));
-    let mut sinks = Sinks::new(&mission, &a.csv, records_path.as_deref(), min_perigee_km)?;
+    let mut sinks = Sinks::new(
+        &mission,
+        &a.csv,
+        records_path.as_deref(),
+        min_perigee_km,
+        impact_objects,
+    )?;
     let show = std::io::stderr().is_terminal();
     let bar = if show {
         let b = indicatif::ProgressBar::new(runs.end - runs.start);
@@ -743,8 +799,7 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
         json: a.json,
         csv_to_stdout: is_stdout(&a.csv),
         plot: &a.plot,
-        stats: Some(&a.stats),
-        records: &kept,
+        stats: &a.stats,
         sobol,
     }
     .output(acc, start)

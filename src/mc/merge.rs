@@ -217,6 +217,12 @@ pub fn check(
                 a.min_perigee_km_for_orbit.to_string(),
                 b.min_perigee_km_for_orbit.to_string(),
             ))
+        } else if a.impact_objects != b.impact_objects {
+            Some((
+                "impact_objects (impacts flown)",
+                a.impact_objects.to_string(),
+                b.impact_objects.to_string(),
+            ))
         } else if a.dispersions != b.dispersions {
             Some((
                 "dispersions",
@@ -281,6 +287,36 @@ pub fn check(
         msg += "\nleave out the extra directories (each run once).";
     }
     Err(Error::Invalid(msg))
+}
+
+/// The confidence a merge reports at: `over` (`merge --confidence`) when given, else the one
+/// every manifest records. Manifests that disagree without `over` are an [`Error::Invalid`]
+/// naming the directories of each confidence.
+pub fn confidence(shards: &[Shard], over: Option<f64>) -> Result<f64> {
+    if let Some(c) = over {
+        return Ok(c);
+    }
+    let mut by: Vec<(u64, Vec<String>)> = Vec::new();
+    for s in shards {
+        let bits = s.manifest.confidence.to_bits();
+        let dir = s.dir.display().to_string();
+        match by.iter_mut().find(|(b, _)| *b == bits) {
+            Some((_, dirs)) => dirs.push(dir),
+            None => by.push((bits, vec![dir])),
+        }
+    }
+    match by.as_slice() {
+        [] => Ok(crate::mc::stats::binomial::DEFAULT_CONFIDENCE),
+        [(bits, _)] => Ok(f64::from_bits(*bits)),
+        _ => Err(Error::Invalid(format!(
+            "merge: the shards were flown at different confidences ({}): give merge \
+             --confidence C to report at one",
+            by.iter()
+                .map(|(b, dirs)| format!("{} in {}", f64::from_bits(*b), dirs.join(", ")))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ))),
+    }
 }
 
 /// The mission text of a checked shard set (its hash verified against the manifest).
@@ -355,6 +391,8 @@ mod tests {
                 shard: k,
                 guided: false,
                 min_perigee_km_for_orbit: 150.0,
+                confidence: 0.95,
+                impact_objects: 0,
                 dispersions: vec![],
                 records: "records.csv".into(),
                 failed_runs: 0,

@@ -5,6 +5,7 @@
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::mc::batch::{RunFailure, RunOutput, RunRecord};
+use crate::mc::stats::ellipse::{Impacts, MAX_IMPACT_OBJECTS};
 use crate::mission::Mission;
 use std::fmt::Write as _;
 use std::io::Write;
@@ -42,10 +43,42 @@ pub fn header(dispersions: &[String], precision: Precision) -> Vec<String> {
     h
 }
 
+/// The impact columns of an exact record file flying `objects` impact slots (slot 0 the
+/// flight itself, slot k stage k): per object its impact latitude and longitude, rad (every
+/// bit, as the statistics read them), and its great-circle range from the site, km (for the
+/// reader; recomputed, not read back). Cells are empty where the object did not come down.
+pub fn impact_header(objects: usize) -> Vec<String> {
+    (0..objects)
+        .flat_map(|k| {
+            let name = if k == 0 {
+                "payload".to_string()
+            } else {
+                format!("stage{k}")
+            };
+            [
+                format!("{name}_impact_latitude_rad"),
+                format!("{name}_impact_longitude_rad"),
+                format!("{name}_impact_range_km"),
+            ]
+        })
+        .collect()
+}
+
+/// The impact slots a shard of `m` records when it flies impacts: the flight itself and
+/// every stage (a stage k jettisoned lands in slot k; the last one after payload
+/// separation), at most [`MAX_IMPACT_OBJECTS`].
+pub fn impact_objects(m: &Mission) -> usize {
+    (m.vehicle().stages().len() + 1).min(MAX_IMPACT_OBJECTS)
+}
+
 /// A per-run CSV written row by row (header first), in run-index order as the rows are given.
 pub struct RunsCsv<W: Write> {
     w: csv::Writer<W>,
     inputs: usize,
+    /// Impact slots written after the other columns (exact files of impact studies only).
+    impact_objects: usize,
+    /// Launch site (latitude, longitude), rad: the origin of the impact ranges.
+    site_rad: (f64, f64),
     min_perigee_km: f64,
     precision: Precision,
     field: String,
@@ -61,12 +94,33 @@ impl<W: Write> RunsCsv<W> {
     /// Starts the CSV of `m`'s dispersions on `w` (writes the header); a run is an orbit when
     /// its perigee ≥ `min_perigee_km`.
     pub fn new(w: W, m: &Mission, min_perigee_km: f64, precision: Precision) -> Result<Self> {
+        Self::with_impacts(w, m, min_perigee_km, precision, 0)
+    }
+
+    /// [`RunsCsv::new`] with the impact points of `impact_objects` slots after the other
+    /// columns ([`impact_header`]; only an exact file carries them, a report CSV ignores it).
+    pub fn with_impacts(
+        w: W,
+        m: &Mission,
+        min_perigee_km: f64,
+        precision: Precision,
+        impact_objects: usize,
+    ) -> Result<Self> {
+        let impact_objects = if precision == Precision::Exact {
+            impact_objects.min(MAX_IMPACT_OBJECTS)
+        } else {
+            0
+        };
         let names: Vec<String> = m.dispersions().iter().map(|d| d.name.clone()).collect();
         let mut w = csv::Writer::from_writer(w);
-        w.write_record(header(&names, precision)).map_err(enc)?;
+        let mut h = header(&names, precision);
+        h.extend(impact_header(impact_objects));
+        w.write_record(h).map_err(enc)?;
         Ok(RunsCsv {
             w,
             inputs: names.len(),
+            impact_objects,
+            site_rad: (m.latitude_rad, m.longitude_rad),
             min_perigee_km,
             precision,
             field: String::with_capacity(32),
@@ -148,6 +202,21 @@ impl<W: Write> RunsCsv<W> {
                 self.text(&e.message)?;
             }
         }
+        for k in 0..self.impact_objects {
+            match r.result.as_ref().ok().and_then(|o| o.impacts.0[k]) {
+                Some((la, lo)) => {
+                    let (lat0, lon0) = self.site_rad;
+                    self.number(la, 0)?;
+                    self.number(lo, 0)?;
+                    self.number(crate::sim::great_circle_m(lat0, lon0, la, lo) / 1e3, 0)?;
+                }
+                None => {
+                    for _ in 0..3 {
+                        self.text("")?;
+                    }
+                }
+            }
+        }
         self.w.write_record(None::<&[u8]>).map_err(|e| self.err(e))
     }
 
@@ -162,8 +231,10 @@ impl<W: Write> RunsCsv<W> {
 }
 
 /// Reads an exact record file ([`Precision::Exact`]) of `dispersions` and hands each record to
-/// `each` in file order. A header that is not the expected one, a cell that does not parse or
-/// a row of the wrong length is an [`Error::Invalid`] naming the file, the line and the column.
+/// `each` in file order, with its impact points when the file has impact columns
+/// ([`impact_header`], any number of objects). A header that is not the expected one, a cell
+/// that does not parse or a row of the wrong length is an [`Error::Invalid`] naming the file,
+/// the line and the column.
 pub fn read_records(
     path: &std::path::Path,
     dispersions: &[String],
@@ -178,7 +249,9 @@ pub fn read_records(
         .has_headers(false)
         .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
     let bad = |line: u64, what: String| Error::Invalid(format!("{shown}, line {line}: {what}"));
-    let expected = header(dispersions, Precision::Exact);
+    let mut expected = header(dispersions, Precision::Exact);
+    let base = expected.len();
+    let mut objects = 0usize;
     let mut rec = csv::StringRecord::new();
     let mut line = 0u64;
     let nd = dispersions.len();
@@ -188,6 +261,12 @@ pub fn read_records(
     {
         line += 1;
         if line == 1 {
+            // Impact columns, if any: whole objects after the base columns.
+            let extra = rec.len().saturating_sub(base);
+            if extra % 3 == 0 && extra / 3 <= MAX_IMPACT_OBJECTS {
+                objects = extra / 3;
+                expected.extend(impact_header(objects));
+            }
             if rec.iter().ne(expected.iter().map(String::as_str)) {
                 return Err(bad(
                     1,
@@ -244,9 +323,27 @@ pub fn read_records(
                 } else {
                     Some(num(o + 4)?)
                 },
-                // Shard records carry no impact points: studies that fly impacts are not
-                // sharded (refused by `--out`).
-                impacts: Default::default(),
+                impacts: {
+                    let mut imp = Impacts::default();
+                    for (k, slot) in imp.0.iter_mut().enumerate().take(objects) {
+                        let c = base + 3 * k;
+                        match (rec[c].is_empty(), rec[c + 1].is_empty()) {
+                            (true, true) => {}
+                            (false, false) => *slot = Some((num(c)?, num(c + 1)?)),
+                            _ => {
+                                return Err(bad(
+                                    line,
+                                    format!(
+                                        "{}/{}: a latitude without a longitude",
+                                        expected[c],
+                                        expected[c + 1]
+                                    ),
+                                ))
+                            }
+                        }
+                    }
+                    imp
+                },
             }),
             other => {
                 return Err(bad(

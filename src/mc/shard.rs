@@ -173,6 +173,10 @@ pub fn resolve_auto(
     Ok(AutoShard { k, m, source })
 }
 
+fn default_confidence() -> f64 {
+    crate::mc::stats::binomial::DEFAULT_CONFIDENCE
+}
+
 /// The manifest of a finished shard (`shard.json`): what was flown, so a rerun can tell it is
 /// done and a merge can check that the shards belong to one study.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -201,6 +205,15 @@ pub struct Manifest {
     pub guided: bool,
     /// The orbit threshold on the perigee altitude, km.
     pub min_perigee_km_for_orbit: f64,
+    /// The confidence of the study's intervals and bounds (`--confidence`), which a merge
+    /// reports at unless `merge --confidence` overrides it (absent from manifests of older
+    /// vsb: the default).
+    #[serde(default = "default_confidence")]
+    pub confidence: f64,
+    /// Impact slots the record file carries ([`crate::mc::records::impact_header`]; 0 when
+    /// the study flies no impacts).
+    #[serde(default)]
+    pub impact_objects: usize,
     /// Declared dispersions (the record file's input columns), in order.
     pub dispersions: Vec<String>,
     /// The record file's name in the directory ([`RECORDS`]).
@@ -214,8 +227,9 @@ pub struct Manifest {
 }
 
 impl Manifest {
-    /// Whether `other` describes the same shard of the same study (all but the threads, the
-    /// wall time and the failure count, which follow from the rest).
+    /// Whether `other` describes the same shard of the same study: the same records (all but
+    /// the threads, the wall time and the failure count, which follow from the rest, and the
+    /// confidence, which only the summary reads).
     pub fn same_shard(&self, other: &Manifest) -> bool {
         self.format == other.format
             && self.vsb_version == other.vsb_version
@@ -226,6 +240,7 @@ impl Manifest {
             && self.end_run == other.end_run
             && self.guided == other.guided
             && self.min_perigee_km_for_orbit.to_bits() == other.min_perigee_km_for_orbit.to_bits()
+            && self.impact_objects == other.impact_objects
             && self.dispersions == other.dispersions
     }
 
@@ -401,6 +416,8 @@ mod tests {
                 shard: Some([1, 8]),
                 guided: true,
                 min_perigee_km_for_orbit: t,
+                confidence: 0.9,
+                impact_objects: 3,
                 dispersions: vec!["stage1_isp_s".into()],
                 records: RECORDS.into(),
                 failed_runs: 3,
@@ -412,6 +429,7 @@ mod tests {
             let back = Manifest::read(dir.path()).unwrap().unwrap();
             assert!(back.same_shard(&m), "{t}");
             assert_eq!(back.wall_time_s.to_bits(), m.wall_time_s.to_bits());
+            assert_eq!(back.confidence.to_bits(), m.confidence.to_bits());
         }
         assert!(Manifest::read(&dir.path().join("none")).unwrap().is_none());
     }
