@@ -291,6 +291,87 @@ mod with_feature {
     }
 
     #[test]
+    fn an_impact_study_s_parquet_shards_carry_its_impact_points_and_merge_to_the_single_run() {
+        // Oracle: the exact records.csv of the same shard (impact columns included), cell for
+        // cell; then Parquet shards merged give the single process's summary and GeoJSON.
+        let dir = tempfile::tempdir().unwrap();
+        let m = concat!(env!("CARGO_MANIFEST_DIR"), "/missions/vsb30.toml");
+        let (c, p) = (dir.path().join("c"), dir.path().join("p"));
+        for (out, fmt) in [(&c, "csv"), (&p, "parquet")] {
+            let o = vsb(&[
+                "montecarlo",
+                m,
+                "-n",
+                "600",
+                "--seed",
+                "3",
+                "--runs",
+                "0..300",
+                "--out",
+                s(out),
+                "--format",
+                fmt,
+            ]);
+            assert!(o.status.success(), "{}", stderr(&o));
+        }
+        compare(&p.join("records.parquet"), &c.join("records.csv"), None);
+        let (names, _, _) = rows(&p.join("records.parquet"));
+        assert!(names.iter().any(|n| n == "payload_impact_latitude_rad"));
+        assert!(names.iter().any(|n| n == "stage1_impact_range_km"));
+        let q = dir.path().join("q");
+        let o = vsb(&[
+            "montecarlo",
+            m,
+            "-n",
+            "600",
+            "--seed",
+            "3",
+            "--runs",
+            "300..600",
+            "--out",
+            s(&q),
+            "--format",
+            "parquet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (g1, g2) = (
+            dir.path().join("one.geojson"),
+            dir.path().join("merged.geojson"),
+        );
+        let one = vsb(&[
+            "montecarlo",
+            m,
+            "-n",
+            "600",
+            "--seed",
+            "3",
+            "--json",
+            "--geojson",
+            s(&g1),
+        ]);
+        assert!(one.status.success(), "{}", stderr(&one));
+        let merged = vsb(&[
+            "montecarlo",
+            "merge",
+            s(&p),
+            s(&q),
+            "--json",
+            "--geojson",
+            s(&g2),
+        ]);
+        assert!(merged.status.success(), "{}", stderr(&merged));
+        let strip = |b: &[u8]| {
+            let mut v: serde_json::Value = serde_json::from_slice(b).unwrap();
+            let o = v.as_object_mut().unwrap();
+            o.remove("wall_time_s");
+            o.remove("threads");
+            v
+        };
+        assert_eq!(strip(&merged.stdout), strip(&one.stdout));
+        assert!(std::fs::read(&g1).unwrap() == std::fs::read(&g2).unwrap());
+    }
+
+    #[test]
     fn parquet_records_round_trip_every_bit_through_vsb_s_reader() {
         // Oracle: the records written are the records read (f64 by bits) for values the
         // report CSV would round, infinities, −0, a subnormal-adjacent value, a failure whose

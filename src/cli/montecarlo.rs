@@ -235,22 +235,24 @@ impl RecordsOut {
             // Before creating the file: no temporary for an output that cannot be written.
             return Err(vsb::mc::parquet::unavailable(&path.display().to_string()));
         }
-        if format == RecordsFormat::Parquet && impact_objects > 0 {
-            return Err(Error::Invalid(format!(
-                "{}: a shard of a study that flies impact points keeps its records as CSV \
-                 (the Parquet records carry no impact columns yet): drop --format parquet",
-                path.display()
-            )));
-        }
         let w = std::io::BufWriter::with_capacity(WRITE_BUFFER, AtomicFile::create(path)?);
         Ok(match format {
             RecordsFormat::Csv => RecordsOut::Csv(Box::new(
-                RunsCsv::with_impacts(w, m, min_perigee_km, precision, impact_objects)?
-                    .named(path),
+                RunsCsv::with_impacts(w, m, min_perigee_km, precision, impact_objects)?.named(path),
             )),
-            RecordsFormat::Parquet => RecordsOut::Parquet(Box::new(
-                vsb::mc::parquet::RunsParquet::new(w, m, min_perigee_km, path)?,
-            )),
+            RecordsFormat::Parquet => {
+                RecordsOut::Parquet(Box::new(vsb::mc::parquet::RunsParquet::with_impacts(
+                    w,
+                    m,
+                    min_perigee_km,
+                    path,
+                    if precision == Precision::Exact {
+                        impact_objects
+                    } else {
+                        0
+                    },
+                )?))
+            }
         })
     }
 
@@ -760,14 +762,6 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
     } else {
         0
     };
-    if a.out.is_some() && shard_format == RecordsFormat::Parquet && impact_objects > 0 {
-        return Err(Error::Invalid(format!(
-            "--out {} --format parquet: a shard of a study that flies impact points keeps its \
-             records as CSV (the Parquet records carry no impact columns yet): drop --format \
-             parquet",
-            a.out.as_ref().map(|d| d.display().to_string()).unwrap_or_default()
-        )));
-    }
     let (runs, shard) = range.unwrap_or((0..n, None));
     // A shard directory: done already (matching manifest), or (re)flown from the start.
     let mut manifest = None;

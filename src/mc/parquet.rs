@@ -4,8 +4,10 @@
 //! and every output as `DOUBLE` (null where the CSV leaves the cell empty: a failed run's
 //! outputs, an unguided run's solved delay, a failed draw's inputs), `outcome`, `error_kind`
 //! and `error` as `UTF8` strings (`error_kind` and `error` null for a run that did not fail).
-//! The doubles are the bits vsb computed, so a Parquet file reads back to the same records as
-//! the exact CSV.
+//! A shard of a study that flies impact points has the exact CSV's impact columns after
+//! those ([`crate::mc::records::impact_header`]: per object its impact latitude, longitude, rad,
+//! and range, km, as `DOUBLE`, null where the object did not come down). The doubles are the
+//! bits vsb computed, so a Parquet file reads back to the same records as the exact CSV.
 //!
 //! Rows are written in row groups of [`ROW_GROUP_RUNS`] runs (the chunk the batch streams in),
 //! so memory stays bounded at any N; the file is uncompressed (the crate is built without
@@ -17,7 +19,7 @@
 use crate::error::{Error, Result};
 use crate::mc::batch::RunRecord;
 #[cfg(feature = "parquet")]
-use crate::mc::records::{header, Precision};
+use crate::mc::records::{header, impact_header, Precision};
 use crate::mission::Mission;
 use std::io::Write;
 use std::path::Path;
@@ -52,6 +54,7 @@ mod imp {
     use super::*;
     use crate::error::ErrorKind;
     use crate::mc::batch::{RunFailure, RunOutput};
+    use crate::mc::stats::ellipse::{Impacts, MAX_IMPACT_OBJECTS};
     use parquet::basic::{ConvertedType, LogicalType, Repetition, Type as Physical};
     use parquet::column::reader::get_typed_column_reader;
     use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
@@ -65,8 +68,8 @@ mod imp {
     /// The outputs after the inputs (5 doubles), then `outcome`, `error_kind`, `error`.
     const OUTPUTS: usize = 5;
 
-    /// The schema of the records of `dispersions`.
-    fn schema(dispersions: &[String]) -> std::result::Result<Type, ParquetError> {
+    /// The schema of the records of `dispersions` with the impact points of `objects` slots.
+    fn schema(dispersions: &[String], objects: usize) -> std::result::Result<Type, ParquetError> {
         let names = header(dispersions, Precision::Exact);
         let mut fields = Vec::with_capacity(names.len());
         fields.push(Arc::new(
@@ -94,6 +97,13 @@ mod imp {
                     .with_repetition(repetition)
                     .with_logical_type(Some(LogicalType::String))
                     .with_converted_type(ConvertedType::UTF8)
+                    .build()?,
+            ));
+        }
+        for name in impact_header(objects) {
+            fields.push(Arc::new(
+                Type::primitive_type_builder(&name, Physical::DOUBLE)
+                    .with_repetition(Repetition::OPTIONAL)
                     .build()?,
             ));
         }
@@ -159,6 +169,10 @@ mod imp {
         outcome: Vec<ByteArray>,
         kind: Strings,
         error: Strings,
+        /// Per impact slot its latitude, longitude and range columns.
+        impacts: Vec<Doubles>,
+        /// Launch site (latitude, longitude), rad: the origin of the impact ranges.
+        site_rad: (f64, f64),
         rows: usize,
         /// The output's name in errors.
         path: String,
@@ -182,9 +196,22 @@ mod imp {
         /// Starts the Parquet records of `m`'s dispersions on `w` (`path` names it in errors);
         /// a run is an orbit when its perigee ≥ `min_perigee_km`.
         pub fn new(w: W, m: &Mission, min_perigee_km: f64, path: &Path) -> Result<Self> {
+            Self::with_impacts(w, m, min_perigee_km, path, 0)
+        }
+
+        /// [`RunsParquet::new`] with the impact points of `impact_objects` slots after the
+        /// other columns, as [`crate::mc::records::RunsCsv::with_impacts`] writes them.
+        pub fn with_impacts(
+            w: W,
+            m: &Mission,
+            min_perigee_km: f64,
+            path: &Path,
+            impact_objects: usize,
+        ) -> Result<Self> {
+            let impact_objects = impact_objects.min(MAX_IMPACT_OBJECTS);
             let shown = path.display().to_string();
             let names: Vec<String> = m.dispersions().iter().map(|d| d.name.clone()).collect();
-            let schema = Arc::new(schema(&names).map_err(|e| err(&shown, e))?);
+            let schema = Arc::new(schema(&names, impact_objects).map_err(|e| err(&shown, e))?);
             let props = Arc::new(
                 WriterProperties::builder()
                     .set_created_by(format!("vsb {}", env!("CARGO_PKG_VERSION")))
@@ -205,6 +232,10 @@ mod imp {
                 outcome: Vec::with_capacity(ROW_GROUP_RUNS),
                 kind: Strings::default(),
                 error: Strings::default(),
+                impacts: (0..3 * impact_objects)
+                    .map(|_| Doubles::default())
+                    .collect(),
+                site_rad: (m.latitude_rad, m.longitude_rad),
                 rows: 0,
                 path: shown,
             })
@@ -240,6 +271,17 @@ mod imp {
                     self.error.push(Some(&e.message));
                 }
             }
+            for (k, c) in self.impacts.chunks_exact_mut(3).enumerate() {
+                match r.result.as_ref().ok().and_then(|o| o.impacts.0[k]) {
+                    Some((la, lo)) => {
+                        let (lat0, lon0) = self.site_rad;
+                        c[0].push(Some(la));
+                        c[1].push(Some(lo));
+                        c[2].push(Some(crate::sim::great_circle_m(lat0, lon0, la, lo) / 1e3));
+                    }
+                    None => c.iter_mut().for_each(|d| d.push(None)),
+                }
+            }
             self.rows += 1;
             if self.rows == ROW_GROUP_RUNS {
                 self.flush_group()?;
@@ -271,7 +313,7 @@ mod imp {
                     col.typed::<ByteArrayType>()
                         .write_batch(&self.outcome, None, None)
                         .map_err(e)?;
-                } else {
+                } else if c <= n_doubles + 3 {
                     let s = if c == n_doubles + 2 {
                         &self.kind
                     } else {
@@ -279,6 +321,11 @@ mod imp {
                     };
                     col.typed::<ByteArrayType>()
                         .write_batch(&s.values, Some(&s.defs), None)
+                        .map_err(e)?;
+                } else {
+                    let d = &self.impacts[c - n_doubles - 4];
+                    col.typed::<DoubleType>()
+                        .write_batch(&d.values, Some(&d.defs), None)
                         .map_err(e)?;
                 }
                 col.close().map_err(e)?;
@@ -290,6 +337,7 @@ mod imp {
             self.outcome.clear();
             self.kind.clear();
             self.error.clear();
+            self.impacts.iter_mut().for_each(Doubles::clear);
             self.rows = 0;
             Ok(())
         }
@@ -321,8 +369,16 @@ mod imp {
         let bad = |what: String| Error::Invalid(format!("{shown}: {what}"));
         let reader =
             SerializedFileReader::new(file).map_err(|e| bad(format!("not a Parquet file: {e}")))?;
-        let expected = schema(dispersions).map_err(|e| err(&shown, e))?;
         let descr = reader.metadata().file_metadata().schema_descr();
+        // Impact columns, if any: whole objects after the base columns.
+        let base = header(dispersions, Precision::Exact).len();
+        let extra = descr.num_columns().saturating_sub(base);
+        let objects = if extra % 3 == 0 && extra / 3 <= MAX_IMPACT_OBJECTS {
+            extra / 3
+        } else {
+            0
+        };
+        let expected = schema(dispersions, objects).map_err(|e| err(&shown, e))?;
         let same = descr.num_columns() == expected.get_fields().len()
             && expected.get_fields().iter().enumerate().all(|(i, f)| {
                 let c = descr.column(i);
@@ -333,7 +389,8 @@ mod imp {
                     && c.max_rep_level() == 0
             });
         if !same {
-            let names = header(dispersions, Precision::Exact);
+            let mut names = header(dispersions, Precision::Exact);
+            names.extend(impact_header(objects));
             return Err(bad(format!(
                 "the columns are not those of this study's records (expected {})",
                 names.join(",")
@@ -345,6 +402,8 @@ mod imp {
         let mut run: Vec<i64> = Vec::new();
         let mut doubles: Vec<(Vec<f64>, Vec<i16>)> = vec![(Vec::new(), Vec::new()); n_doubles];
         let mut strings: Vec<(Vec<ByteArray>, Vec<i16>)> = vec![(Vec::new(), Vec::new()); 3];
+        // Per impact slot its latitude and longitude (the range is for readers, not read back).
+        let mut impacts: Vec<(Vec<f64>, Vec<i16>)> = vec![(Vec::new(), Vec::new()); 2 * objects];
         let pe = |x: ParquetError| bad(format!("unreadable: {x}"));
         for g in 0..reader.num_row_groups() {
             let group = reader.get_row_group(g).map_err(pe)?;
@@ -387,9 +446,21 @@ mod imp {
                     Ok(r.read_records(rows, Some(d), None, v).map_err(pe)?.0)
                 })?;
             }
+            for (k, (v, d)) in impacts.iter_mut().enumerate() {
+                v.clear();
+                d.clear();
+                let c = base + 3 * (k / 2) + k % 2;
+                read_all(c, &mut |rows| {
+                    let mut r = get_typed_column_reader::<DoubleType>(
+                        group.get_column_reader(c).map_err(pe)?,
+                    );
+                    Ok(r.read_records(rows, Some(d), None, v).map_err(pe)?.0)
+                })?;
+            }
             // A required column has no definition levels: every row defined.
             let (outcome, _) = &strings[0];
             let mut cursor = vec![0usize; n_doubles];
+            let mut icursor = vec![0usize; 2 * objects];
             let mut scursor = [0usize; 2];
             for i in 0..rows {
                 row += 1;
@@ -427,6 +498,28 @@ mod imp {
                     (nd..n_doubles).map(|k| cell(k, &mut cursor)).collect();
                 let kind = text(0, &mut scursor)?;
                 let message = text(1, &mut scursor)?;
+                let mut imp = Impacts::default();
+                for (k, slot) in imp.0.iter_mut().enumerate().take(objects) {
+                    let mut at = |j: usize| -> Option<f64> {
+                        let (v, d) = &impacts[j];
+                        (d[i] == 1).then(|| {
+                            let x = v[icursor[j]];
+                            icursor[j] += 1;
+                            x
+                        })
+                    };
+                    match (at(2 * k), at(2 * k + 1)) {
+                        (None, None) => {}
+                        (Some(la), Some(lo)) => *slot = Some((la, lo)),
+                        _ => {
+                            return Err(bad(format!(
+                                "row {row}: {}/{}: a latitude without a longitude",
+                                descr.column(base + 3 * k).name(),
+                                descr.column(base + 3 * k + 1).name()
+                            )))
+                        }
+                    }
+                }
                 let need = |k: usize| -> Result<f64> {
                     outs[k].ok_or_else(|| {
                         bad(format!(
@@ -452,8 +545,7 @@ mod imp {
                         burnout_speed_inertial_m_s: need(2)?,
                         burnout_flight_path_angle_deg: need(3)?,
                         solved_ignition_delay_s: outs[4],
-                        // As the CSV records: shard records carry no impact points.
-                        impacts: Default::default(),
+                        impacts: imp,
                     }),
                     other => {
                         return Err(bad(format!(
@@ -490,6 +582,17 @@ pub struct RunsParquet<W> {
 impl<W: Write + Send> RunsParquet<W> {
     /// Always [`unavailable`] (built without the `parquet` feature).
     pub fn new(_w: W, _m: &Mission, _min_perigee_km: f64, path: &Path) -> Result<Self> {
+        Err(unavailable(&path.display().to_string()))
+    }
+
+    /// Always [`unavailable`] (built without the `parquet` feature).
+    pub fn with_impacts(
+        _w: W,
+        _m: &Mission,
+        _min_perigee_km: f64,
+        path: &Path,
+        _impact_objects: usize,
+    ) -> Result<Self> {
         Err(unavailable(&path.display().to_string()))
     }
 
