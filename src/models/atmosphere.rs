@@ -140,11 +140,18 @@ impl AtmState {
             temperature_k,
             pressure_pa,
             density_kg_m3: pressure_pa / (gas_constant_j_kg_k * temperature_k),
-            speed_of_sound_m_s: (GAMMA_AIR * gas_constant_j_kg_k * temperature_k).sqrt(),
+            speed_of_sound_m_s: sound_speed_m_s(gas_constant_j_kg_k, temperature_k),
             gas_constant_j_kg_k,
             molar_mass_kg_mol,
         }
     }
+}
+
+/// Speed of sound √(γ R T), m/s, of air with gas constant `gas_constant_j_kg_k` at
+/// `temperature_k`: the one expression [`AtmState`] and the `speed_of_sound_m_s` methods share.
+#[inline]
+fn sound_speed_m_s(gas_constant_j_kg_k: f64, temperature_k: f64) -> f64 {
+    (GAMMA_AIR * gas_constant_j_kg_k * temperature_k).sqrt()
 }
 
 /// How pressure varies across a layer, with the coefficients precomputed.
@@ -210,6 +217,12 @@ impl Layer {
             base_pressure_pa,
             profile,
         }
+    }
+
+    /// Temperature at height `h_m` of this layer's coordinate, K (as [`Layer::evaluate`]).
+    #[inline]
+    fn temperature_k(&self, h_m: f64) -> f64 {
+        self.base_temperature_k + self.lapse_k_m * (h_m - self.base_m)
     }
 
     /// Temperature (K) and pressure (Pa) at height `h_m` of this layer's coordinate.
@@ -360,6 +373,26 @@ impl ThesisAtmosphere {
     }
 }
 
+impl ThesisAtmosphere {
+    /// The speed of sound at `altitude_m`, m/s: `at(altitude_m).speed_of_sound_m_s` bit for
+    /// bit, without the pressure (no `ln_1p`, no `exp`) — what a Mach number needs.
+    #[inline]
+    pub fn speed_of_sound_m_s(&self, altitude_m: f64) -> f64 {
+        let h_m = if altitude_m < ALTITUDE_FLOOR_M {
+            ALTITUDE_FLOOR_M
+        } else {
+            altitude_m
+        };
+        let layer = &self.layers[layer_index(&self.layers, h_m)];
+        let temperature_k = if h_m > THESIS_CEILING_M {
+            layer.base_temperature_k
+        } else {
+            layer.temperature_k(h_m)
+        };
+        sound_speed_m_s(layer.gas_constant_j_kg_k, temperature_k)
+    }
+}
+
 impl Default for ThesisAtmosphere {
     fn default() -> Self {
         Self::new()
@@ -442,6 +475,30 @@ impl Ussa76 {
     }
 }
 
+impl Ussa76 {
+    /// The speed of sound at `altitude_m`, m/s: `at(altitude_m).speed_of_sound_m_s` bit for
+    /// bit, without the pressure.
+    #[inline]
+    pub fn speed_of_sound_m_s(&self, altitude_m: f64) -> f64 {
+        if altitude_m >= USSA76_TOP_M {
+            return self.upper.speed_of_sound_m_s(altitude_m);
+        }
+        let z_m = if altitude_m < ALTITUDE_FLOOR_M {
+            ALTITUDE_FLOOR_M
+        } else {
+            altitude_m
+        };
+        let h_m = USSA76_R0_M * z_m / (USSA76_R0_M + z_m);
+        let layer = &self.layers[layer_index(&self.layers, h_m)];
+        let ratio = molar_mass_ratio(z_m);
+        let molar_mass_kg_kmol = USSA76_M0_KG_KMOL * ratio;
+        sound_speed_m_s(
+            USSA76_R_STAR_J_KMOL_K / molar_mass_kg_kmol,
+            layer.temperature_k(h_m) * ratio,
+        )
+    }
+}
+
 impl Default for Ussa76 {
     fn default() -> Self {
         Self::new()
@@ -491,6 +548,20 @@ impl AtmosphereModel {
     /// USSA-76 below 86 km, thesis layers above ([`Ussa76`]).
     pub fn ussa76() -> Self {
         Self::Ussa76(Ussa76::new())
+    }
+
+    /// The speed of sound at `altitude_m`, m/s: `at(altitude_m).speed_of_sound_m_s` bit for
+    /// bit, at the cost of the temperature alone (the Mach band-edge events need no more).
+    #[inline]
+    pub fn speed_of_sound_m_s(&self, altitude_m: f64) -> f64 {
+        match self {
+            Self::Thesis(model) => model.speed_of_sound_m_s(altitude_m),
+            Self::Ussa76(model) => model.speed_of_sound_m_s(altitude_m),
+            Self::Vacuum => sound_speed_m_s(
+                VACUUM_NOMINAL_GAS_CONSTANT_J_KG_K,
+                VACUUM_NOMINAL_TEMPERATURE_K,
+            ),
+        }
     }
 
     /// The state at geometric altitude `altitude_m` in m above the spherical Earth of radius
@@ -992,6 +1063,34 @@ mod tests {
         for model in [AtmosphereModel::thesis(), AtmosphereModel::ussa76()] {
             assert_eq!(model.at(-6e3), model.at(ALTITUDE_FLOOR_M));
             assert!(model.at(f64::NAN).density_kg_m3.is_nan());
+        }
+    }
+
+    #[test]
+    fn speed_of_sound_alone_is_the_full_state_s_bit_for_bit() {
+        // Oracle: the full state's √(γ R T). The Mach events use the short path, so any
+        // difference in a single bit would change flights; swept through every layer of both
+        // models (every 250 m to 3000 km, across the 86 km hand-over and the 2000 km ceiling),
+        // below the floor, at the layer bases themselves and at ±∞.
+        for model in [
+            AtmosphereModel::thesis(),
+            AtmosphereModel::ussa76(),
+            AtmosphereModel::Vacuum,
+        ] {
+            let bases = THESIS_TABLE.iter().map(|r| r.base_km * 1e3);
+            let sweep = (-40..12_000).map(|i| 250.0 * i as f64);
+            for h in sweep
+                .chain(bases)
+                .chain([f64::INFINITY, f64::NEG_INFINITY, 85_999.9])
+            {
+                let full = model.at(h).speed_of_sound_m_s;
+                let short = model.speed_of_sound_m_s(h);
+                assert_eq!(full.to_bits(), short.to_bits(), "{model:?} at {h} m");
+            }
+            assert!(
+                model.speed_of_sound_m_s(f64::NAN).is_nan()
+                    == model.at(f64::NAN).speed_of_sound_m_s.is_nan()
+            );
         }
     }
 }

@@ -28,6 +28,7 @@ use crate::numerics::integrate::{
 };
 use crate::vehicle::SequenceEvent;
 use nalgebra::{SVector, Vector3};
+use std::cell::Cell;
 use std::marker::PhantomData;
 
 /// The two integration states: held launch or free flight.
@@ -156,10 +157,28 @@ where
         let s = snap(t, y);
         s.r.dot(&s.v_inertial)
     };
+    // The Mach number, for both band edges: after each accepted step the integrator asks the
+    // low edge and then the high edge at the same (t, y), so the last value is kept and the
+    // second edge reuses it (a pure function of (t, y): the same bits either way). Only the
+    // speed of sound is evaluated, not the whole atmosphere.
+    let last_mach: Cell<Option<(f64, SVector<f64, N>, f64)>> = Cell::new(None);
     let mach = |t: f64, y: &SVector<f64, N>| {
+        if let Some((tc, yc, m)) = last_mach.get() {
+            // Bitwise, so that a ±0 or a NaN never passes for the same input.
+            let same = tc.to_bits() == t.to_bits()
+                && yc
+                    .iter()
+                    .zip(y.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+            if same {
+                return m;
+            }
+        }
         let s = snap(t, y);
-        models.air_velocity(&s.r, &s.v_relative).norm()
-            / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
+        let m = models.air_velocity(&s.r, &s.v_relative).norm()
+            / models.atmosphere.speed_of_sound_m_s(s.altitude_m());
+        last_mach.set(Some((t, *y, m)));
+        m
     };
     let g_lo = |t: f64, y: &SVector<f64, N>| mach(t, y) - band.edge_at(Edge::Low, t);
     let g_hi = |t: f64, y: &SVector<f64, N>| mach(t, y) - band.edge_at(Edge::High, t);
