@@ -71,13 +71,13 @@ fn rhs(c: &mut Criterion) {
         })
     });
     g.bench_function("Cartesian held (launcher)", |b| {
-        let sys = CartesianHold {
+        let sys = CartesianHold::new(
             models,
-            phase: Phase {
+            Phase {
                 held: true,
                 ..phase
             },
-        };
+        );
         b.iter(|| {
             for (t, y) in &hold {
                 black_box(sys.derivs(black_box(*t), black_box(y)));

@@ -124,7 +124,8 @@ impl Models {
         let (thrust_n, mass_flow_kg_s, back_pressure_n) = match ph.burning {
             Some((e, t_ign)) => {
                 let f_vac = e.thrust_n(t - t_ign);
-                let mdot = e.mass_flow_kg_s(t - t_ign);
+                // `Engine::mass_flow_kg_s` without evaluating the thrust law a second time.
+                let mdot = f_vac / e.exhaust_velocity_m_s();
                 if ph.exit_area_m2 > 0.0 {
                     let f = ambient_thrust_n(f_vac, atm.pressure_pa, ph.exit_area_m2);
                     (f, mdot, f_vac - f)
@@ -219,6 +220,36 @@ pub fn omega_cross(w: f64, r: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(-w * r.y, w * r.x, 0.0)
 }
 
+/// Sines and cosines of a flight-path (or launch elevation) angle φ and an azimuth A.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Trig {
+    /// sin φ.
+    pub sp: f64,
+    /// cos φ.
+    pub cp: f64,
+    /// sin A.
+    pub sa: f64,
+    /// cos A.
+    pub ca: f64,
+}
+
+impl Trig {
+    /// The sines and cosines of `phi` and `az` (rad).
+    #[inline]
+    pub fn of(phi: f64, az: f64) -> Trig {
+        let (sp, cp) = phi.sin_cos();
+        let (sa, ca) = az.sin_cos();
+        Trig { sp, cp, sa, ca }
+    }
+
+    /// The launch direction's: fixed for a whole held arc, so computed once per arc rather
+    /// than per right-hand-side evaluation.
+    #[inline]
+    pub fn of_launch(l: &LaunchAngles) -> Trig {
+        Trig::of(l.elevation_rad, l.azimuth_rad)
+    }
+}
+
 /// The numerators of the spherical φ̇ and Ȧ equations (`docs/model.md` §7): `v φ̇` and
 /// `v cos φ Ȧ`, from the forces and apparent accelerations perpendicular to the velocity.
 /// Shared by the free spherical equations and the launcher's constraint force.
@@ -230,13 +261,11 @@ fn turn_rate_numerators(
     sd: f64,
     cdl: f64,
     v: f64,
-    phi: f64,
-    az: f64,
+    trig: &Trig,
     g_c: f64,
     g_d: f64,
 ) -> (f64, f64) {
-    let (sp, cp) = phi.sin_cos();
-    let (sa, ca) = az.sin_cos();
+    let Trig { sp, cp, sa, ca } = *trig;
     let v_phidot = (v * v / r) * cp - g_c * cp - g_d * sp * ca
         + 2.0 * w * v * sa * cdl
         + w * w * r * cdl * (cp * cdl + sp * ca * sd);
@@ -255,12 +284,11 @@ fn hold_constraint(
     sd: f64,
     cdl: f64,
     v: f64,
-    phi: f64,
-    az: f64,
+    trig: &Trig,
     g_c: f64,
     g_d: f64,
 ) -> (f64, f64) {
-    let (a, b) = turn_rate_numerators(w, r, sd, cdl, v, phi, az, g_c, g_d);
+    let (a, b) = turn_rate_numerators(w, r, sd, cdl, v, trig, g_c, g_d);
     (-a, -b)
 }
 
@@ -359,6 +387,20 @@ pub struct CartesianHold<'a> {
     pub models: &'a Models,
     /// Phase.
     pub phase: Phase<'a>,
+    /// The launch direction's sines and cosines (`phase.launch`).
+    trig: Trig,
+}
+
+impl<'a> CartesianHold<'a> {
+    /// The held system of `phase` (its launch angles' sines and cosines computed once here).
+    pub fn new(models: &'a Models, phase: Phase<'a>) -> Self {
+        let trig = Trig::of_launch(&phase.launch);
+        CartesianHold {
+            models,
+            phase,
+            trig,
+        }
+    }
 }
 
 impl System<NH> for CartesianHold<'_> {
@@ -372,12 +414,8 @@ impl System<NH> for CartesianHold<'_> {
         } = CartHold::of(y);
         let rn = r.norm();
         let (up, east, north) = local_frame(&r);
-        let LaunchAngles {
-            elevation_rad: phi,
-            azimuth_rad: az,
-        } = self.phase.launch;
-        let (sp, cp) = phi.sin_cos();
-        let (sa, ca) = az.sin_cos();
+        let trig = self.trig;
+        let Trig { sp, cp, sa, ca } = trig;
         let u = up * sp + east * (cp * sa) + north * (cp * ca);
         let sd = up.z;
         let cdl = (1.0 - sd * sd).sqrt();
@@ -392,7 +430,7 @@ impl System<NH> for CartesianHold<'_> {
         // At rest on a non-rotating Earth the inertial velocity is zero: its direction is
         // then taken as the launcher's, where it is about to point.
         let vi = unit_or(&v_i, &u);
-        let (n_phi, n_az) = hold_constraint(w, rn, sd, cdl, v, phi, az, lg.g_c, lg.g_delta);
+        let (n_phi, n_az) = hold_constraint(w, rn, sd, cdl, v, &trig, lg.g_c, lg.g_delta);
         let e_phi = up * cp - east * (sp * sa) - north * (sp * ca);
         let e_az = east * ca - north * sa;
         let mut n_acc = e_phi * n_phi + e_az * n_az;
@@ -435,16 +473,8 @@ impl System<NH> for CartesianHold<'_> {
 
 /// Inertial velocity (up, east, north components) and thrust direction of a spherical state.
 #[inline]
-fn spherical_dirs(
-    w: f64,
-    r: f64,
-    cdl: f64,
-    v: f64,
-    phi: f64,
-    az: f64,
-) -> (Vector3<f64>, Vector3<f64>) {
-    let (sp, cp) = phi.sin_cos();
-    let (sa, ca) = az.sin_cos();
+fn spherical_dirs(w: f64, r: f64, cdl: f64, v: f64, trig: &Trig) -> (Vector3<f64>, Vector3<f64>) {
+    let Trig { sp, cp, sa, ca } = *trig;
     let u = Vector3::new(sp, cp * sa, cp * ca);
     let vi = u * v + Vector3::new(0.0, w * r * cdl, 0.0);
     (u, vi)
@@ -472,15 +502,15 @@ impl System<NF> for SphericalFree<'_> {
         } = SphFree::of(y);
         let w = self.models.omega_rad_s;
         let (sd, cdl) = dl.sin_cos();
-        let (sp, cp) = phi.sin_cos();
-        let (sa, ca) = az.sin_cos();
+        let trig = Trig::of(phi, az);
+        let Trig { sp, cp, sa, ca } = trig;
         let l = self
             .models
             .loads(&self.phase, t, self.models.figure.altitude_m(r, r * sd), v);
         let lg = self.models.gravity.local(r, sd, cdl);
         let (g_c, g_d) = (lg.g_c, lg.g_delta);
-        let (v_phidot, v_cos_adot) = turn_rate_numerators(w, r, sd, cdl, v, phi, az, g_c, g_d);
-        let (u, vi) = spherical_dirs(w, r, cdl, v, phi, az);
+        let (v_phidot, v_cos_adot) = turn_rate_numerators(w, r, sd, cdl, v, &trig, g_c, g_d);
+        let (u, vi) = spherical_dirs(w, r, cdl, v, &trig);
         let vi = vi / vi.norm();
         let g = Vector3::new(-g_c, 0.0, g_d);
         let cos_iu = vi.dot(&u);
@@ -506,6 +536,20 @@ pub struct SphericalHold<'a> {
     pub models: &'a Models,
     /// Phase.
     pub phase: Phase<'a>,
+    /// The launch direction's sines and cosines (`phase.launch`).
+    trig: Trig,
+}
+
+impl<'a> SphericalHold<'a> {
+    /// The held system of `phase` (its launch angles' sines and cosines computed once here).
+    pub fn new(models: &'a Models, phase: Phase<'a>) -> Self {
+        let trig = Trig::of_launch(&phase.launch);
+        SphericalHold {
+            models,
+            phase,
+            trig,
+        }
+    }
 }
 
 impl System<NH> for SphericalHold<'_> {
@@ -518,14 +562,10 @@ impl System<NH> for SphericalHold<'_> {
             mass_kg: m,
             ..
         } = SphHold::of(y);
-        let LaunchAngles {
-            elevation_rad: phi,
-            azimuth_rad: az,
-        } = self.phase.launch;
+        let trig = self.trig;
+        let Trig { sp, cp, sa, ca } = trig;
         let w = self.models.omega_rad_s;
         let (sd, cdl) = dl.sin_cos();
-        let (sp, cp) = phi.sin_cos();
-        let (sa, ca) = az.sin_cos();
         let l = self.models.loads(
             &self.phase,
             t,
@@ -534,11 +574,11 @@ impl System<NH> for SphericalHold<'_> {
         );
         let lg = self.models.gravity.local(r, sd, cdl);
         let (g_c, g_d) = (lg.g_c, lg.g_delta);
-        let (u, vi) = spherical_dirs(w, r, cdl, v, phi, az);
+        let (u, vi) = spherical_dirs(w, r, cdl, v, &trig);
         // At rest on a non-rotating Earth: the launcher's direction (see CartesianHold).
         let vi = unit_or(&vi, &u);
         let g = Vector3::new(-g_c, 0.0, g_d);
-        let (n_phi, n_az) = hold_constraint(w, r, sd, cdl, v, phi, az, g_c, g_d);
+        let (n_phi, n_az) = hold_constraint(w, r, sd, cdl, v, &trig, g_c, g_d);
         let e_phi = Vector3::new(cp, -sp * sa, -sp * ca);
         let e_az = Vector3::new(0.0, ca, -sa);
         let mut n_acc = e_phi * n_phi + e_az * n_az;

@@ -339,7 +339,7 @@ impl Form for Cart {
         CartesianFree { models, phase }
     }
     fn hold<'a>(models: &'a Models, phase: Phase<'a>) -> CartesianHold<'a> {
-        CartesianHold { models, phase }
+        CartesianHold::new(models, phase)
     }
     fn snap_free(w: f64, fig: Figure, t: f64, y: &FreeY) -> Snapshot {
         let s = CartFree::of(y);
@@ -423,7 +423,7 @@ impl Form for Sph {
         SphericalFree { models, phase }
     }
     fn hold<'a>(models: &'a Models, phase: Phase<'a>) -> SphericalHold<'a> {
-        SphericalHold { models, phase }
+        SphericalHold::new(models, phase)
     }
     fn snap_free(w: f64, fig: Figure, t: f64, y: &FreeY) -> Snapshot {
         let s = SphFree::of(y);
