@@ -148,6 +148,8 @@ pub struct Step<const N: usize> {
     pub y1: SVector<f64, N>,
     /// Size of the step the interpolant was built on (≥ `t1 - t0`).
     h: f64,
+    /// Whether the interpolant's coefficients below were built ([`Dense`]).
+    dense: bool,
     r2: SVector<f64, N>,
     r3: SVector<f64, N>,
     r4: SVector<f64, N>,
@@ -156,7 +158,15 @@ pub struct Step<const N: usize> {
 
 impl<const N: usize> Step<N> {
     /// The interpolated state at `t` (meant for `t0 ≤ t ≤ t1`).
+    ///
+    /// # Panics
+    /// On a step integrated with [`Dense::AtEvents`] that no event ended: its observer
+    /// promised to read only the ends (`t0`, `t1`, `y0`, `y1`).
     pub fn at(&self, t: f64) -> SVector<f64, N> {
+        assert!(
+            self.dense,
+            "Step::at on a step without dense output (integrated with Dense::AtEvents)"
+        );
         let s = (t - self.t0) / self.h;
         let s1 = 1.0 - s;
         self.y0 + (self.r2 + (self.r3 + (self.r4 + self.r5 * s1) * s) * s1) * s
@@ -245,6 +255,16 @@ fn initial_step<S: System<N>, const N: usize>(
     (100.0 * h0).min(h1).min(span).min(set.h_max)
 }
 
+/// Which accepted steps get their dense output (the interpolant's coefficients, ~18 N
+/// flops a step): the event location always needs it; an observer may not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dense {
+    /// Every step the observer sees can be interpolated ([`Step::at`]).
+    Always,
+    /// Only a step an event ends: the observer reads the others' ends only.
+    AtEvents,
+}
+
 /// Integrates `sys` from `(t0, y0)` towards `t_end > t0`, stopping early at the first event
 /// crossing. `h_guess` (e.g. the previous call's `h_last`) skips the starting-step heuristic.
 /// `observer` sees every accepted step (with its dense output) up to the stopping point; it is
@@ -259,6 +279,39 @@ pub fn integrate<S, F, const N: usize>(
     set: &Settings,
     events: &[Event<'_, N>],
     stats: &mut Stats,
+    observer: F,
+) -> Result<Outcome<N>, IntegrationError>
+where
+    S: System<N>,
+    F: FnMut(&Step<N>),
+{
+    integrate_with(
+        sys,
+        t0,
+        y0,
+        t_end,
+        h_guess,
+        set,
+        events,
+        stats,
+        Dense::Always,
+        observer,
+    )
+}
+
+/// [`integrate`] with the steps' dense output built as `dense` says. The arithmetic of the
+/// steps, their sizes and the events are the same either way.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_with<S, F, const N: usize>(
+    sys: &S,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t_end: f64,
+    h_guess: Option<f64>,
+    set: &Settings,
+    events: &[Event<'_, N>],
+    stats: &mut Stats,
+    dense: Dense,
     mut observer: F,
 ) -> Result<Outcome<N>, IntegrationError>
 where
@@ -354,19 +407,32 @@ where
             continue;
         }
         stats.steps_accepted += 1;
-        let ydiff = y_new - y;
-        let bspl = k1 * h - ydiff;
+        // The interpolant's coefficients (Hairer's CONTD5), built when asked for or when an
+        // event needs them: the same expressions either way.
+        let build_dense = |step: &mut Step<N>| {
+            let ydiff = y_new - y;
+            let bspl = k1 * h - ydiff;
+            step.r2 = ydiff;
+            step.r3 = bspl;
+            step.r4 = ydiff - k7 * h - bspl;
+            step.r5 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h;
+            step.dense = true;
+        };
         let mut step = Step {
             t0: t,
             t1: t_new,
             h: t_new - t,
             y0: y,
             y1: y_new,
-            r2: ydiff,
-            r3: bspl,
-            r4: ydiff - k7 * h - bspl,
-            r5: (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h,
+            dense: false,
+            r2: SVector::zeros(),
+            r3: SVector::zeros(),
+            r4: SVector::zeros(),
+            r5: SVector::zeros(),
         };
+        if dense == Dense::Always {
+            build_dense(&mut step);
+        }
         // Event detection on this step: earliest crossing wins.
         let mut first: Option<(usize, f64)> = None;
         for (i, e) in events.iter().enumerate() {
@@ -378,6 +444,9 @@ where
                 Direction::Either => (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0),
             };
             if crossed {
+                if !step.dense {
+                    build_dense(&mut step);
+                }
                 let tc = locate(&step, e, g0, g1);
                 if first.is_none_or(|(_, tf)| tc < tf) {
                     first = Some((i, tc));
@@ -716,6 +785,46 @@ mod tests {
             "t = {}",
             out.t
         );
+    }
+
+    #[test]
+    fn dense_at_events_only_changes_nothing_but_the_interpolant() {
+        // Oracle: Dense::Always (the reference path, checked against cos t above). Building
+        // the interpolant only for the step an event ends must give the same bits: the same
+        // event time and state, the same step count, the same steps' ends.
+        let falling = |_t: f64, s: &SVector<f64, 2>| s[0] - 0.3;
+        let ev = [Event {
+            g: &falling,
+            direction: Direction::Falling,
+        }];
+        let set = settings(1e-10, 1e-12);
+        let y0 = SVector::<f64, 2>::new(1.0, 0.0);
+        let run = |dense: Dense| {
+            let mut stats = Stats::default();
+            let mut ends = Vec::new();
+            let out = integrate_with(
+                &Oscillator,
+                0.0,
+                y0,
+                10.0,
+                None,
+                &set,
+                &ev,
+                &mut stats,
+                dense,
+                |st: &Step<2>| ends.push((st.t1.to_bits(), st.y1.map(f64::to_bits))),
+            )
+            .unwrap();
+            (out, stats, ends)
+        };
+        let (a, sa, ea) = run(Dense::Always);
+        let (b, sb, eb) = run(Dense::AtEvents);
+        assert_eq!(a.stop, Stop::Event(0));
+        assert_eq!(a.t.to_bits(), b.t.to_bits());
+        assert_eq!(a.y.map(f64::to_bits), b.y.map(f64::to_bits));
+        assert_eq!((sa, ea), (sb, eb));
+        // The event is at arccos 0.3 (the interpolant's accuracy at this rtol: 1e-8).
+        assert!((b.t - 0.3f64.acos()).abs() < 1e-8, "t = {}", b.t);
     }
 
     #[test]

@@ -24,7 +24,8 @@ use crate::mission::Departure;
 use crate::models::geodesy::Figure;
 use crate::models::steering::{local_direction, Command, HeldAttitude, Law, TimeFrom};
 use crate::numerics::integrate::{
-    integrate, Direction, Event, IntegrationError, Outcome, Settings, Stats, Step, Stop, System,
+    integrate_with, Dense, Direction, Event, IntegrationError, Outcome, Settings, Stats, Step,
+    Stop, System,
 };
 use crate::vehicle::SequenceEvent;
 use nalgebra::{SVector, Vector3};
@@ -126,6 +127,9 @@ pub(super) struct ArcSpec<'a, const N: usize, Sn> {
     pub perigee: bool,
     /// Rail exit: distance along the launcher and the rail length, m.
     pub rail: Option<(Reader<N>, f64)>,
+    /// Whether the observer interpolates inside steps (samples, peak tracking) or reads
+    /// their ends only.
+    pub dense: Dense,
 }
 
 /// Integrates one arc from `(t0, y0)` to `t_end` or the first watched crossing; returns which.
@@ -222,7 +226,7 @@ where
             n += 1;
         }
     }
-    let out = integrate(
+    let out = integrate_with(
         sys,
         t0,
         y0,
@@ -231,6 +235,7 @@ where
         spec.settings,
         &evs[..n],
         stats,
+        spec.dense,
         observer,
     )?;
     let watch = match out.stop {
@@ -679,6 +684,14 @@ impl<'s, F: Form> Run<'s, F> {
         let (w, launch) = (self.w, self.launch);
         let fig = models.figure;
         let band = self.band;
+        // Samples and the load peaks interpolate inside steps (see `Run::integrate`); without
+        // them the observer reads the steps' ends only.
+        let track = self.opts.track_extrema && self.burnout.is_none();
+        let dense = if self.opts.sample_dt_s.is_some() || track {
+            Dense::Always
+        } else {
+            Dense::AtEvents
+        };
         let watch = match self.y {
             Y::Hold(yh) => {
                 let sn = move |t: f64, y: &HoldY| F::snap_hold(w, fig, t, y, &launch);
@@ -694,6 +707,7 @@ impl<'s, F: Form> Run<'s, F> {
                     apogee: true,
                     perigee: false,
                     rail: self.rail.map(|l| (F::hold_distance as Reader<NH>, l)),
+                    dense,
                 };
                 let (watch, y) =
                     self.integrate::<NH, _, _>(&spec, &F::hold(models, ph), ph, yh, t_end)?;
@@ -713,6 +727,7 @@ impl<'s, F: Form> Run<'s, F> {
                     // Perigees matter once the vehicle is in its final coast (revolutions).
                     perigee: self.burnout.is_some(),
                     rail: None,
+                    dense,
                 };
                 let (watch, y) =
                     self.integrate::<NF, _, _>(&spec, &F::free(models, ph), ph, yf, t_end)?;

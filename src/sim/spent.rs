@@ -12,6 +12,7 @@ use super::state::{Cart, Form, FreeY};
 use super::{FlyOptions, Simulation, MAX_COAST_S};
 use crate::error::Result;
 use crate::models::steering::Command;
+use crate::numerics::integrate::Dense;
 use crate::numerics::integrate::Stats;
 
 /// Flies stage `k`'s structure (mass `dry_kg`) from its separation state `s`.
@@ -85,6 +86,12 @@ pub(super) fn fly(
             apogee: false,
             perigee: false,
             rail: None,
+            // The recorder's samples interpolate; without them the ends suffice.
+            dense: if opts.sample_dt_s.is_some() {
+                Dense::Always
+            } else {
+                Dense::AtEvents
+            },
         };
         let sys = Cart::free(models, ph);
         let observer = |st: &crate::numerics::integrate::Step<{ super::state::NF }>| {
