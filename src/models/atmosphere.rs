@@ -183,6 +183,9 @@ struct Layer {
     gas_constant_j_kg_k: f64,
     /// Base pressure p_i, Pa.
     base_pressure_pa: f64,
+    /// Mean molar mass R_univ / R_i, kg/mol (the thesis model's; computed once here rather
+    /// than divided out on every evaluation).
+    molar_mass_kg_mol: f64,
     profile: Profile,
 }
 
@@ -215,6 +218,7 @@ impl Layer {
             lapse_k_m,
             gas_constant_j_kg_k,
             base_pressure_pa,
+            molar_mass_kg_mol: R_UNIVERSAL_J_MOL_K / gas_constant_j_kg_k,
             profile,
         }
     }
@@ -368,7 +372,7 @@ impl ThesisAtmosphere {
             temperature_k,
             pressure_pa,
             layer.gas_constant_j_kg_k,
-            R_UNIVERSAL_J_MOL_K / layer.gas_constant_j_kg_k,
+            layer.molar_mass_kg_mol,
         )
     }
 }
