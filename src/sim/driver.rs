@@ -24,10 +24,12 @@ use crate::mission::Departure;
 use crate::models::geodesy::Figure;
 use crate::models::steering::{local_direction, Command, HeldAttitude, Law, TimeFrom};
 use crate::numerics::integrate::{
-    integrate, Direction, Event, IntegrationError, Outcome, Settings, Stats, Step, Stop, System,
+    integrate_with, Dense, Direction, Event, IntegrationError, Outcome, Settings, Stats, Step,
+    Stop, System,
 };
 use crate::vehicle::SequenceEvent;
 use nalgebra::{SVector, Vector3};
+use std::cell::Cell;
 use std::marker::PhantomData;
 
 /// The two integration states: held launch or free flight.
@@ -125,6 +127,9 @@ pub(super) struct ArcSpec<'a, const N: usize, Sn> {
     pub perigee: bool,
     /// Rail exit: distance along the launcher and the rail length, m.
     pub rail: Option<(Reader<N>, f64)>,
+    /// Whether the observer interpolates inside steps (samples, peak tracking) or reads
+    /// their ends only.
+    pub dense: Dense,
 }
 
 /// Integrates one arc from `(t0, y0)` to `t_end` or the first watched crossing; returns which.
@@ -156,10 +161,28 @@ where
         let s = snap(t, y);
         s.r.dot(&s.v_inertial)
     };
+    // The Mach number, for both band edges: after each accepted step the integrator asks the
+    // low edge and then the high edge at the same (t, y), so the last value is kept and the
+    // second edge reuses it (a pure function of (t, y): the same bits either way). Only the
+    // speed of sound is evaluated, not the whole atmosphere.
+    let last_mach: Cell<Option<(f64, SVector<f64, N>, f64)>> = Cell::new(None);
     let mach = |t: f64, y: &SVector<f64, N>| {
+        if let Some((tc, yc, m)) = last_mach.get() {
+            // Bitwise, so that a ±0 or a NaN never passes for the same input.
+            let same = tc.to_bits() == t.to_bits()
+                && yc
+                    .iter()
+                    .zip(y.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+            if same {
+                return m;
+            }
+        }
         let s = snap(t, y);
-        models.air_velocity(&s.r, &s.v_relative).norm()
-            / models.atmosphere.at(s.altitude_m()).speed_of_sound_m_s
+        let m = models.air_velocity(&s.r, &s.v_relative).norm()
+            / models.atmosphere.speed_of_sound_m_s(s.altitude_m());
+        last_mach.set(Some((t, *y, m)));
+        m
     };
     let g_lo = |t: f64, y: &SVector<f64, N>| mach(t, y) - band.edge_at(Edge::Low, t);
     let g_hi = |t: f64, y: &SVector<f64, N>| mach(t, y) - band.edge_at(Edge::High, t);
@@ -203,7 +226,7 @@ where
             n += 1;
         }
     }
-    let out = integrate(
+    let out = integrate_with(
         sys,
         t0,
         y0,
@@ -212,6 +235,7 @@ where
         spec.settings,
         &evs[..n],
         stats,
+        spec.dense,
         observer,
     )?;
     let watch = match out.stop {
@@ -660,6 +684,14 @@ impl<'s, F: Form> Run<'s, F> {
         let (w, launch) = (self.w, self.launch);
         let fig = models.figure;
         let band = self.band;
+        // Samples and the load peaks interpolate inside steps (see `Run::integrate`); without
+        // them the observer reads the steps' ends only.
+        let track = self.opts.track_extrema && self.burnout.is_none();
+        let dense = if self.opts.sample_dt_s.is_some() || track {
+            Dense::Always
+        } else {
+            Dense::AtEvents
+        };
         let watch = match self.y {
             Y::Hold(yh) => {
                 let sn = move |t: f64, y: &HoldY| F::snap_hold(w, fig, t, y, &launch);
@@ -675,6 +707,7 @@ impl<'s, F: Form> Run<'s, F> {
                     apogee: true,
                     perigee: false,
                     rail: self.rail.map(|l| (F::hold_distance as Reader<NH>, l)),
+                    dense,
                 };
                 let (watch, y) =
                     self.integrate::<NH, _, _>(&spec, &F::hold(models, ph), ph, yh, t_end)?;
@@ -694,6 +727,7 @@ impl<'s, F: Form> Run<'s, F> {
                     // Perigees matter once the vehicle is in its final coast (revolutions).
                     perigee: self.burnout.is_some(),
                     rail: None,
+                    dense,
                 };
                 let (watch, y) =
                     self.integrate::<NF, _, _>(&spec, &F::free(models, ph), ph, yf, t_end)?;
