@@ -20,10 +20,17 @@
 //! whatever the programme. Drag always acts along the air-relative velocity: the model is a point
 //! mass with no lift, so an angle of attack changes where the thrust points, not the drag.
 //!
+//! The local frame the angles are measured in is the figure's: on the sphere (the thesis's) the
+//! geocentric horizontal, normal to the position vector; on `figure = "wgs84"` the geodetic
+//! horizontal, normal to the ellipsoid's normal at the point's geodetic latitude (the frame a
+//! range's attitude programme and the launch elevation and azimuth are written in), see
+//! [`Frame`].
+//!
 //! Dispersions act on a whole programme: a pitch bias (added to every table pitch, to a held
 //! attitude's pitch, or to the kick angle), an azimuth bias (added to every azimuth) and a time
 //! shift (of the table's times or the kick's start).
 
+use crate::models::geodesy::{wgs84_geodetic, Figure};
 use crate::vehicle::SequenceEvent;
 use nalgebra::Vector3;
 
@@ -212,6 +219,56 @@ pub fn table_angles(time_s: &[f64], pitch: &[f64], azimuth: &[f64], tau: f64) ->
     )
 }
 
+/// The local horizontal frame steering angles are measured from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Frame {
+    /// Up along the position vector (the sphere's vertical, the thesis's convention).
+    Geocentric,
+    /// Up along the WGS-84 ellipsoid's normal at the point's geodetic latitude.
+    Geodetic,
+}
+
+impl Frame {
+    /// The frame a figure's steering angles are written in: geocentric on the sphere,
+    /// geodetic on the ellipsoid.
+    pub fn of(figure: Figure) -> Frame {
+        match figure {
+            Figure::Sphere => Frame::Geocentric,
+            Figure::Wgs84 => Frame::Geodetic,
+        }
+    }
+
+    /// The unit vectors (up, east, north) of this frame at position `r` (m, Earth-centred).
+    #[inline]
+    pub fn axes(self, r: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        match self {
+            Frame::Geocentric => crate::sim::dynamics::local_frame(r),
+            Frame::Geodetic => geodetic_frame(r),
+        }
+    }
+}
+
+/// The geodetic local frame (up, east, north) at the Earth-centred position `r` (m): up the
+/// WGS-84 ellipsoid's outward normal (cos φ cos λ, cos φ sin λ, sin φ) at the point's geodetic
+/// latitude φ (NIMA TR8350.2 eq 4-14's normal; φ from [`wgs84_geodetic`]), east
+/// (−sin λ, cos λ, 0) as in the geocentric frame, north = up × east. On the axis east is
+/// undefined and (0, 1, 0) is taken, as [`crate::sim::dynamics::local_frame`] does. Kept out of
+/// line: only missions on the ellipsoid pay for it.
+#[inline(never)]
+pub fn geodetic_frame(r: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let (s, c, _) = wgs84_geodetic(r.norm(), r.z);
+    let rho = (r.x * r.x + r.y * r.y).sqrt();
+    let (cl, sl) = if rho > 1e-12 * r.norm() {
+        (r.x / rho, r.y / rho)
+    } else {
+        (1.0, 0.0)
+    };
+    let up = Vector3::new(c * cl, c * sl, s);
+    let east = Vector3::new(-sl, cl, 0.0);
+    let north = Vector3::new(-s * cl, -s * sl, c);
+    (up, east, north)
+}
+
 /// The unit vector of pitch `p` and azimuth `a` in the local frame (up, east, north).
 #[inline]
 pub fn local_direction(
@@ -247,6 +304,8 @@ pub enum Command<'a> {
         pitch_bias_rad: f64,
         /// Azimuth bias, rad.
         azimuth_bias_rad: f64,
+        /// The local frame the angles are measured in.
+        frame: Frame,
     },
     /// Local-frame pitch falling linearly from `pitch0_rad` at `t0_s` by `angle_rad` over
     /// `duration_s`, at a fixed azimuth.
@@ -261,6 +320,8 @@ pub enum Command<'a> {
         angle_rad: f64,
         /// Azimuth, rad.
         azimuth_rad: f64,
+        /// The local frame the angles are measured in.
+        frame: Frame,
     },
 }
 
@@ -285,9 +346,10 @@ impl Command<'_> {
                 t0_s,
                 pitch_bias_rad,
                 azimuth_bias_rad,
+                frame,
             } => {
                 let (p, a) = table_angles(time_s, pitch_rad, azimuth_rad, t - t0_s);
-                let (up, east, north) = crate::sim::dynamics::local_frame(r);
+                let (up, east, north) = frame.axes(r);
                 local_direction(&up, &east, &north, p + pitch_bias_rad, a + azimuth_bias_rad)
             }
             Command::Kick {
@@ -296,9 +358,10 @@ impl Command<'_> {
                 pitch0_rad,
                 angle_rad,
                 azimuth_rad,
+                frame,
             } => {
                 let f = ((t - t0_s) / duration_s).clamp(0.0, 1.0);
-                let (up, east, north) = crate::sim::dynamics::local_frame(r);
+                let (up, east, north) = frame.axes(r);
                 local_direction(&up, &east, &north, pitch0_rad - angle_rad * f, azimuth_rad)
             }
         }
@@ -330,6 +393,63 @@ mod tests {
         assert!((u - up).norm() < 1e-15);
         let u = local_direction(&up, &east, &north, 0.0, std::f64::consts::FRAC_PI_2);
         assert!((u - east).norm() < 1e-15);
+    }
+
+    /// On the ellipsoid a table's angles are measured from the geodetic horizontal.
+    /// Oracle: the closed-form ellipsoid normal (cos φ cos λ, cos φ sin λ, sin φ) at geodetic
+    /// latitude φ and longitude λ (NIMA TR8350.2 eq 4-14 differentiated: the normal of the
+    /// surface through a point of geodetic coordinates (φ, λ, h)), with the point built by the
+    /// forward transformation; north = the derivative of that normal in φ,
+    /// (−sin φ cos λ, −sin φ sin λ, cos φ). Tolerance 1e-12: Bowring's one-iteration latitude
+    /// is good to 4e-9 rad at 3000 km (module `geodesy`) and far better near the ground, where
+    /// these points are; 1e-12 is ~100 ulp of the unit vectors' components.
+    #[test]
+    fn geodetic_table_angles_from_the_ellipsoid_normal() {
+        use crate::models::geodesy::wgs84_position;
+        let table = |pitch: f64, az: f64, frame| Command::Table {
+            time_s: &[0.0],
+            pitch_rad: &[0.0],
+            azimuth_rad: &[0.0],
+            t0_s: 0.0,
+            pitch_bias_rad: pitch,
+            azimuth_bias_rad: az,
+            frame,
+        };
+        let none = Vector3::zeros();
+        let pi2 = std::f64::consts::FRAC_PI_2;
+        // SS-520's pad (31.25° N), Esrange (67.9° N), a southern site, 250 km up.
+        for (lat_deg, lon_deg, h) in [
+            (31.2518, 131.079, 276.0),
+            (67.8933, 21.1067, 328.0),
+            (-2.3167, -44.3667, 250e3),
+        ] {
+            let (la, lo) = (f64::to_radians(lat_deg), f64::to_radians(lon_deg));
+            let r = wgs84_position(la, lo, h);
+            let normal = Vector3::new(la.cos() * lo.cos(), la.cos() * lo.sin(), la.sin());
+            let north = Vector3::new(-la.sin() * lo.cos(), -la.sin() * lo.sin(), la.cos());
+            let up = table(pi2, 0.0, Frame::Geodetic).direction(0.0, &r, &none);
+            assert!((up - normal).norm() < 1e-12, "{lat_deg}: {up} vs {normal}");
+            let n = table(0.0, 0.0, Frame::Geodetic).direction(0.0, &r, &none);
+            assert!((n - north).norm() < 1e-12, "{lat_deg}: {n} vs {north}");
+            // The geocentric frame's vertical is r itself, which the normal is not: they differ
+            // by the angle between geodetic and geocentric latitude (0.17° at 31° N).
+            let upc = table(pi2, 0.0, Frame::Geocentric).direction(0.0, &r, &none);
+            assert!((upc - r / r.norm()).norm() < 1e-15);
+            let dev = upc.dot(&normal).acos().to_degrees();
+            assert!(dev > 0.01, "{lat_deg}: {dev}°");
+        }
+        // On the equator and at the pole the normal is along r: the two frames agree.
+        for r in [
+            wgs84_position(0.0, 0.7, 1e3),
+            wgs84_position(pi2, 0.0, 1e3),
+            wgs84_position(-pi2, 0.0, 1e3),
+        ] {
+            for (p, a) in [(pi2, 0.0), (0.3, 0.0), (0.1, 1.2)] {
+                let g = table(p, a, Frame::Geodetic).direction(0.0, &r, &none);
+                let c = table(p, a, Frame::Geocentric).direction(0.0, &r, &none);
+                assert!((g - c).norm() < 1e-12, "{r}: {g} vs {c}");
+            }
+        }
     }
 
     /// Breakpoints of a kick from the stage's ignition, and of a table from lift-off, shifted.

@@ -22,7 +22,7 @@ use crate::consts::R_EARTH_M;
 use crate::error::{Error, FlightError, Result};
 use crate::mission::Departure;
 use crate::models::geodesy::Figure;
-use crate::models::steering::{local_direction, Command, HeldAttitude, Law, TimeFrom};
+use crate::models::steering::{local_direction, Command, Frame, HeldAttitude, Law, TimeFrom};
 use crate::numerics::integrate::{
     integrate_with, Dense, Direction, Event, IntegrationError, Outcome, Settings, Stats, Step,
     Stop, System,
@@ -470,6 +470,7 @@ impl<'s, F: Form> Run<'s, F> {
                     },
                 pitch_bias_rad: p.pitch_bias_rad,
                 azimuth_bias_rad: p.azimuth_bias_rad,
+                frame: Frame::of(sim.models.figure),
             },
             Law::InertialHold { .. } => match self.steering.held[k] {
                 Some(u) => Command::Inertial(u),
@@ -486,8 +487,13 @@ impl<'s, F: Form> Run<'s, F> {
                     duration_s: *duration_s,
                     pitch0_rad,
                     angle_rad: angle_rad + p.pitch_bias_rad,
-                    azimuth_rad: azimuth_rad.unwrap_or(self.launch.azimuth_rad)
-                        + p.azimuth_bias_rad,
+                    azimuth_rad: azimuth_rad.unwrap_or(match sim.models.figure {
+                        // The launch azimuth in the kick's frame: the geocentric one the
+                        // launcher holds on the sphere, the mission's geodetic one on WGS-84.
+                        Figure::Sphere => self.launch.azimuth_rad,
+                        Figure::Wgs84 => sim.mission.azimuth_rad,
+                    }) + p.azimuth_bias_rad,
+                    frame: Frame::of(sim.models.figure),
                 },
                 None => Command::AlongAir,
             },
@@ -510,10 +516,15 @@ impl<'s, F: Form> Run<'s, F> {
                 Mark::KickStart(k) => {
                     let s = self.snap();
                     let v_air = self.sim.models.air_velocity(&s.r, &s.v_relative);
-                    let pitch0 = if v_air.norm() > 0.0 {
-                        super::state::fpa(&s.r, &v_air)
-                    } else {
-                        self.launch.elevation_rad
+                    // The velocity's pitch in the kick's frame (see `command`).
+                    let pitch0 = match self.sim.models.figure {
+                        Figure::Sphere if v_air.norm() > 0.0 => super::state::fpa(&s.r, &v_air),
+                        Figure::Sphere => self.launch.elevation_rad,
+                        Figure::Wgs84 if v_air.norm() > 0.0 => {
+                            let (up, _, _) = Frame::Geodetic.axes(&s.r);
+                            (v_air.dot(&up) / v_air.norm()).clamp(-1.0, 1.0).asin()
+                        }
+                        Figure::Wgs84 => self.sim.mission.elevation_rad,
                     };
                     self.steering.kick_pitch0[k] = Some(pitch0);
                     self.record(EventKind::Steering(k, SteeringChange::KickStart), s);
@@ -592,7 +603,8 @@ impl<'s, F: Form> Run<'s, F> {
             if *from != ev {
                 continue;
             }
-            let (up, east, north) = super::dynamics::local_frame(&s.r);
+            // Angles (given, or the captured velocity's when biased) in the figure's frame.
+            let (up, east, north) = Frame::of(sim.models.figure).axes(&s.r);
             let u = match attitude {
                 HeldAttitude::Angles {
                     pitch_rad,
