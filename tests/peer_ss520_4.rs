@@ -7,9 +7,10 @@
 //! * the peer's **inputs**, analytically: event times (sums of its stage-relative times) and
 //!   burnout masses (initial mass − ∫F_vac dt / (Isp g0) over its thrust tables);
 //! * after separation, where the peer flies a ballistic-coefficient coast that vsb does not
-//!   have, an **independent method**: `missions/peers/ss520-4/sketch.py --geocentric`, a
-//!   separate fixed-step RK4 re-implementation of the same inputs with vsb's drag model and
-//!   attitude frame (its numbers are in the source note's table).
+//!   have, an **independent method**: `missions/peers/ss520-4/sketch.py`, a separate
+//!   fixed-step RK4 re-implementation of the same inputs with vsb's drag model, in the peer's
+//!   (geodetic) attitude frame, which vsb uses on `figure = "wgs84"` (its numbers are in the
+//!   source note's table).
 
 use std::path::Path;
 use std::process::Command;
@@ -51,7 +52,7 @@ fn event<'a>(f: &'a serde_json::Value, name: &str, occurrence: usize) -> &'a ser
 /// Max q against the peer's published summary (docs/output.md at commit 1f25082: 108 595.0 Pa
 /// at 21.52 s). Up to max q both programs fly the same inputs and model; what differs (the
 /// peer's normal force CNα 0.2/rad at ~1° angle of attack, its axial force along the body axis,
-/// pad release vs a 0.1 m rail, RK4 at 0.1 s) is below 0.1 %: achieved +0.074 % and +0.023 s,
+/// pad release vs a 0.1 m rail, RK4 at 0.1 s) is below 0.1 %: achieved +0.062 % and +0.022 s,
 /// bounded at 0.3 % and 0.1 s (one peer time step).
 #[test]
 fn max_q_is_the_peers() {
@@ -117,10 +118,11 @@ fn timeline_and_burnt_masses_are_the_peers_inputs() {
 
 /// After stage-1 separation the peer coasts with drag q/β, β = 100 kg/m² (its default
 /// ballistic free flight), which vsb does not model, so vsb is compared there with the
-/// independent sketch flown in vsb's model (`sketch.py --geocentric`): apogee 2278.65 km at
-/// 1164.73 s; vehicle impact T+2077.31 s at 25.19877° N 150.38335° E; spent stage 1 T+210.61 s
-/// at 31.19800° N 131.41468° E; stage 2 T+471.71 s at 30.88341° N 133.24312° E. Achieved:
-/// apogee 0.010 %, times ≤ 0.24 s, positions ≤ 0.0005°. Bounds ~4–5× that: 0.05 %, 1 s on the
+/// independent sketch flown in vsb's model (`sketch.py`: vsb's drag, the peer's and vsb's
+/// geodetic attitude frame): apogee 2279.09 km at 1164.77 s; vehicle impact T+2077.40 s at
+/// 25.44956° N 150.44370° E; spent stage 1 T+210.64 s at 31.20280° N 131.41481° E; stage 2
+/// T+471.79 s at 30.91054° N 133.24462° E. Achieved: apogee 0.0074 %, times ≤ 0.21 s,
+/// positions ≤ 0.0005°. Bounds ~4–5× that: 0.05 %, 1 s on the
 /// flat apogee, 0.7 s on the vehicle impact, 0.1 s on the stages', 0.002° (~200 m). The sketch's
 /// own error is of that order: RK4 at 0.01 s without event location (impact up to 0.01 s late),
 /// an exponential atmosphere above 86 km where vsb has the thesis's layers.
@@ -129,11 +131,11 @@ fn after_separation_vsb_agrees_with_the_independent_sketch() {
     let f = flight();
     let apogee = num(&f, "apogee_altitude_km");
     assert!(
-        ((apogee - 2278.65) / 2278.65).abs() < 5e-4,
-        "apogee {apogee} km vs the sketch's 2278.65"
+        ((apogee - 2279.09) / 2279.09).abs() < 5e-4,
+        "apogee {apogee} km vs the sketch's 2279.09"
     );
     let t_apogee = num(&f, "apogee_time_s");
-    assert!((t_apogee - 1164.73).abs() < 1.0, "apogee at {t_apogee} s");
+    assert!((t_apogee - 1164.77).abs() < 1.0, "apogee at {t_apogee} s");
     let imp = &f["impact"];
     let pos_ok = |v: &serde_json::Value, lat_key: &str, lon_key: &str, lat: f64, lon: f64| {
         let (a, b) = (num(v, lat_key), num(v, lon_key));
@@ -142,12 +144,12 @@ fn after_separation_vsb_agrees_with_the_independent_sketch() {
             "{a}° N {b}° E vs the sketch's {lat}° N {lon}° E"
         );
     };
-    assert!((num(imp, "time_s") - 2077.31).abs() < 0.7, "{imp}");
-    pos_ok(imp, "latitude_deg", "longitude_deg", 25.19877, 150.38335);
+    assert!((num(imp, "time_s") - 2077.40).abs() < 0.7, "{imp}");
+    pos_ok(imp, "latitude_deg", "longitude_deg", 25.44956, 150.44370);
     let spent = f["spent_stages"].as_array().unwrap();
     for (s, t, lat, lon) in [
-        (&spent[0], 210.61, 31.19800, 131.41468),
-        (&spent[1], 471.71, 30.88341, 133.24312),
+        (&spent[0], 210.64, 31.20280, 131.41481),
+        (&spent[1], 471.79, 30.91054, 133.24462),
     ] {
         assert_eq!(s["fate"], "impact", "{s}");
         assert!((num(s, "impact_time_s") - t).abs() < 0.1, "{s}");

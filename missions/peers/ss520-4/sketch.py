@@ -19,8 +19,8 @@ vsb's model. Run both to see which of the two the peer's published numbers follo
     python3 missions/peers/ss520-4/sketch.py --geocentric
 
 `--geocentric` measures the attitude programme's elevation and azimuth in the geocentric local
-frame instead of the geodetic one (vsb's attitude-table steering does so today, even on WGS-84;
-see the source note).
+frame instead of the geodetic one (vsb's attitude-table steering did so on WGS-84 until the
+steering frame was made geodetic there; the source note has both runs).
 
 Heights are measured above the ellipsoid (a small-flattening approximation, good to ~10 m here);
 no normal force, no wind. It is a cross-check of magnitudes, not a reference to test against.
