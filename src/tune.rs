@@ -209,6 +209,170 @@ pub fn solve_ignition_delay(mission: &Mission, rule: &Rule) -> Result<Tuned> {
     tune(mission, rule, &Options::default())
 }
 
+/// Tolerance of the warm-started guided solve ([`solve_ignition_delay_warm`]) on the
+/// estimated error of the ignition delay it returns, s. The osculating perigee and apogee of a
+/// dispersed VSB-30-3 move by up to 75 km per second of delay at its solution (measured, README
+/// "Benchmarks"), so 1e-4 s is ≲ 8 m of orbit and 5e-5° of φ: a few per cent of the narrowest
+/// half-width of a percentile's 95 % confidence interval in a 10⁴-run guided study (0.25 km,
+/// the perigee's 95th percentile), and a thousandth of what the last stage's own 0.1 s
+/// sequencer dispersion does.
+pub const DELAY_WARM_XTOL_S: f64 = 1e-4;
+/// Most flights the warm-started solve flies before it falls back to the full search.
+pub const WARM_MAX_FLIGHTS: usize = 5;
+/// Half-step of the central differences giving the nominal dφ/d(delay) and d²φ/d(delay)², s
+/// (of the order of the first Newton step of a dispersed run).
+pub const WARM_DIFF_STEP_S: f64 = 1.0;
+/// Safety factor on the secant's error estimate |C|·|e₀|·|e₁| with C = φ''/(2φ') taken from
+/// the nominal (the dispersed VSB-30-3 runs' own C, measured from their third secant step,
+/// lies within ×1.6 of it).
+pub const WARM_ERROR_SAFETY: f64 = 2.0;
+
+/// Where a dispersed run's guidance solve starts ([`solve_ignition_delay_warm`]): the nominal
+/// mission's φ = 0 ignition delay, the slope of φ (relative flight-path angle at last burnout)
+/// in that delay there and its curvature.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WarmStart {
+    /// The nominal φ = 0 ignition delay of the last stage, s.
+    pub delay_s: f64,
+    /// dφ/d(delay) at it, rad/s (central difference, [`WARM_DIFF_STEP_S`]).
+    pub slope_rad_per_s: f64,
+    /// d²φ/d(delay)² at it, rad/s² (second difference, [`WARM_DIFF_STEP_S`]).
+    pub curvature_rad_per_s2: f64,
+}
+
+impl WarmStart {
+    /// Solves `m` (the nominal mission) for φ = 0 ([`solve_ignition_delay`]) and measures the
+    /// slope and curvature there (two more flights). An error when the nominal has no solution
+    /// or a flight beside it does not reach burnout.
+    pub fn nominal(m: &Mission) -> Result<WarmStart> {
+        let t = solve_ignition_delay(m, &Rule::FlightPathAngle)?;
+        let d = t.ignition_delay_s;
+        let h = WARM_DIFF_STEP_S.min(d);
+        let phi = |x: f64| -> Result<f64> {
+            phi_at(m, t.stage_index, x)?.ok_or_else(|| {
+                warm_err(
+                    m,
+                    format!("the flight at {x} s beside the nominal solution {d} s"),
+                )
+            })
+        };
+        let (lo, mid, hi) = (
+            phi(d - h)?,
+            t.flight.burnout.flight_path_angle_rad(),
+            phi(d + h)?,
+        );
+        let slope = (hi - lo) / (2.0 * h);
+        let curvature = (hi - 2.0 * mid + lo) / (h * h);
+        if !(slope.is_finite() && slope != 0.0 && curvature.is_finite()) {
+            return Err(warm_err(
+                m,
+                format!("no usable slope of φ at the nominal solution {d} s ({slope} rad/s)"),
+            ));
+        }
+        Ok(WarmStart {
+            delay_s: d,
+            slope_rad_per_s: slope,
+            curvature_rad_per_s2: curvature,
+        })
+    }
+}
+
+fn warm_err(m: &Mission, what: String) -> Error {
+    TuneError::Unreachable(format!(
+        "{}: no warm start for the guidance: {what}",
+        m.name
+    ))
+    .into()
+}
+
+/// φ (relative flight-path angle at last burnout, rad) of `m` with stage `k`'s ignition delay
+/// `d`; `None` when the flight ends before last burnout.
+fn phi_at(m: &Mission, k: usize, d: f64) -> Result<Option<f64>> {
+    let m = m.clone().with_ignition_delay(k, d)?;
+    Ok(fly_to_burnout(m, Formulation::Cartesian)?.map(|f| f.burnout.flight_path_angle_rad()))
+}
+
+/// The last stage's φ = 0 ignition delay of `mission` (a guided run's model), started from a
+/// nearby solution `w` (the nominal's): one Newton step with the nominal slope, then secant
+/// steps, each a flight, until the secant's error estimate (×[`WARM_ERROR_SAFETY`], with the
+/// nominal curvature) of its next point is at most [`DELAY_WARM_XTOL_S`] — that point is
+/// returned, unflown; two flights for almost every dispersed VSB-30-3. Any flight that fails
+/// or ends before burnout, a secant slope not within a factor 4 of the nominal's, or no
+/// convergence within [`WARM_MAX_FLIGHTS`] flights falls back to the full search
+/// ([`solve_ignition_delay`]), so every mission that solves there solves here.
+pub fn solve_ignition_delay_warm(mission: &Mission, w: &WarmStart) -> Result<WarmSolved> {
+    let flights = Cell::new(0);
+    match warm_secant(mission, w, &flights) {
+        Some(d) => Ok(WarmSolved {
+            ignition_delay_s: d,
+            flights: flights.get(),
+            fell_back: false,
+        }),
+        None => {
+            let t = solve_ignition_delay(mission, &Rule::FlightPathAngle)?;
+            Ok(WarmSolved {
+                ignition_delay_s: t.ignition_delay_s,
+                flights: flights.get() + t.evaluations,
+                fell_back: true,
+            })
+        }
+    }
+}
+
+/// What [`solve_ignition_delay_warm`] found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WarmSolved {
+    /// The φ = 0 ignition delay of the last stage, s.
+    pub ignition_delay_s: f64,
+    /// Flights flown (the warm iteration's and, after a fall-back, the full search's).
+    pub flights: usize,
+    /// Whether the warm iteration gave up and the full search solved it.
+    pub fell_back: bool,
+}
+
+/// The secant iteration of [`solve_ignition_delay_warm`]; `None` to fall back.
+fn warm_secant(mission: &Mission, w: &WarmStart, flights: &Cell<usize>) -> Option<f64> {
+    let n = mission.vehicle.stages.len();
+    if n < 2 || !(w.delay_s.is_finite() && w.slope_rad_per_s.is_finite()) {
+        return None;
+    }
+    let k = n - 1;
+    let valid = |x: f64| x.is_finite() && (0.0..=DEFAULT_MAX_DELAY_S).contains(&x);
+    let phi = |x: f64| {
+        flights.set(flights.get() + 1);
+        phi_at(mission, k, x).ok().flatten()
+    };
+    let (mut x0, mut f0) = (w.delay_s, phi(w.delay_s)?);
+    if f0 == 0.0 {
+        return Some(x0);
+    }
+    let mut x1 = x0 - f0 / w.slope_rad_per_s;
+    for _ in 1..WARM_MAX_FLIGHTS {
+        if !valid(x1) || x1.to_bits() == x0.to_bits() {
+            return None;
+        }
+        let f1 = phi(x1)?;
+        if f1 == 0.0 {
+            return Some(x1);
+        }
+        let s = (f1 - f0) / (x1 - x0);
+        let ratio = s / w.slope_rad_per_s;
+        if !(0.25..=4.0).contains(&ratio) {
+            return None;
+        }
+        let x2 = x1 - f1 / s;
+        // The secant's error: e₂ ≈ C·e₀·e₁, C = φ''/(2φ'), with e₀ ≈ x1 − x0 and e₁ ≈ x2 − x1.
+        let c = (w.curvature_rad_per_s2 / (2.0 * w.slope_rad_per_s)).abs();
+        let estimate = WARM_ERROR_SAFETY * c * (x1 - x0).abs() * (x2 - x1).abs();
+        // Accepted in the superlinear regime only: the step shrank at least tenfold.
+        if estimate <= DELAY_WARM_XTOL_S && (x2 - x1).abs() <= 0.1 * (x1 - x0).abs() {
+            return valid(x2).then_some(x2);
+        }
+        (x0, f0, x1) = (x1, f1, x2);
+    }
+    None
+}
+
 /// Solves the last stage's ignition delay (and the launch elevation if asked) for `rule`.
 ///
 /// Errors: [`Error::Invalid`] for a mission with a single stage or options out of range;

@@ -23,6 +23,7 @@ use crate::mc::stats::sobol::ResultSobol;
 use crate::mc::stats::{finite_sorted, study, summarize_sorted, wilson_interval, Summary, Z_95};
 use crate::mission::Mission;
 use crate::sim::{FlyOptions, Simulation, Until};
+use crate::tune::WarmStart;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -51,8 +52,8 @@ pub struct RunOutput {
     pub impacts: Impacts,
 }
 
-/// What a run flies beyond its last burnout.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+/// What a run flies beyond its last burnout, and where a guided run's solve starts.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RunOptions {
     /// Fly every spent stage to its impact, and the flight itself to its impact when its
     /// osculating perigee at last burnout is below the ground (a ballistic arc).
@@ -60,6 +61,12 @@ pub struct RunOptions {
     /// With `impacts`: fly every run straight to impact (a suborbital mission) rather than to
     /// burnout and again to impact only when the arc meets the ground.
     pub fly_to_impact: bool,
+    /// Where a guided run's solve starts, as [`nominal_warm_start`] gives it for the mission
+    /// (`Some(None)`: the nominal has no solution, each run searches in full); `None`: not
+    /// known yet, so each guided run solves the nominal first (what [`guided_mission`] does).
+    /// [`RunOptions::guided_for`] fills it once, as every guided batch does: the results are
+    /// the same either way.
+    pub warm_start: Option<Option<WarmStart>>,
 }
 
 impl RunOptions {
@@ -74,7 +81,18 @@ impl RunOptions {
         Ok(RunOptions {
             impacts: impacts_asked || suborbital,
             fly_to_impact: suborbital,
+            warm_start: None,
         })
+    }
+
+    /// These options with the warm start of `m`'s guided runs filled in when `guided` (and not
+    /// already set): [`nominal_warm_start`]. Unchanged otherwise.
+    pub fn guided_for(&self, m: &Mission, guided: bool) -> RunOptions {
+        let mut o = *self;
+        if guided && o.warm_start.is_none() {
+            o.warm_start = Some(nominal_warm_start(m));
+        }
+        o
     }
 }
 
@@ -163,12 +181,47 @@ pub fn dispersed_mission(
 /// dispersed) but only the nominal last stage, so the φ = 0 delay is solved on `dm` with the
 /// last stage reset to `m`'s; the dispersed vehicle then flies that command plus its own
 /// sequencer error (the last stage's ignition-delay dispersion).
+///
+/// The solve starts from `m`'s own φ = 0 solution ([`nominal_warm_start`], solved here: a
+/// batch solves it once, [`guided_mission_from`]), so a replayed run gives its batch record.
 pub fn guided_mission(m: &Mission, dm: Mission) -> Result<(Mission, f64)> {
+    guided_mission_from(m, dm, nominal_warm_start(m).as_ref())
+}
+
+/// What a guided run's guidance solves on: the dispersed mission `dm` with its last stage
+/// reset to `m`'s (the rule measures the state at ignition but knows only the nominal stage).
+pub fn guidance_model(m: &Mission, dm: &Mission) -> Mission {
     let last = dm.vehicle.stages.len() - 1;
     let mut model = dm.clone();
     model.vehicle.stages[last] = m.vehicle.stages[last].clone();
-    let solved = crate::tune::solve_ignition_delay(&model, &crate::tune::Rule::FlightPathAngle)?
-        .ignition_delay_s;
+    model
+}
+
+/// The warm start of `m`'s guided runs: its nominal φ = 0 solution and slope
+/// ([`WarmStart::nominal`]); `None` when the nominal has none (each run then searches in full).
+pub fn nominal_warm_start(m: &Mission) -> Option<WarmStart> {
+    if m.vehicle.stages.len() < 2 {
+        return None;
+    }
+    WarmStart::nominal(m).ok()
+}
+
+/// [`guided_mission`] with the solve started from `warm` (`None`: the full search from the
+/// mission's delay, [`crate::tune::solve_ignition_delay`]).
+pub fn guided_mission_from(
+    m: &Mission,
+    dm: Mission,
+    warm: Option<&WarmStart>,
+) -> Result<(Mission, f64)> {
+    let last = dm.vehicle.stages.len() - 1;
+    let model = guidance_model(m, &dm);
+    let solved = match warm {
+        Some(w) => crate::tune::solve_ignition_delay_warm(&model, w)?.ignition_delay_s,
+        None => {
+            crate::tune::solve_ignition_delay(&model, &crate::tune::Rule::FlightPathAngle)?
+                .ignition_delay_s
+        }
+    };
     let sequencer_error =
         dm.vehicle.stages[last].ignition_delay_s - m.vehicle.stages[last].ignition_delay_s;
     let flown = dm.with_ignition_delay(last, (solved + sequencer_error).max(0.0))?;
@@ -219,7 +272,10 @@ pub fn fly_dispersed(
     };
     let run = || -> Result<(Simulation, crate::sim::Flight, Option<f64>)> {
         let (flown, delay) = if guided {
-            let (flown, solved) = guided_mission(m, dm)?;
+            let (flown, solved) = match o.warm_start {
+                Some(w) => guided_mission_from(m, dm, w.as_ref())?,
+                None => guided_mission(m, dm)?,
+            };
             (flown, Some(solved))
         } else {
             (dm, None)
@@ -312,6 +368,7 @@ pub fn run_stream_with(
     cancel: &AtomicBool,
     sink: &mut (dyn FnMut(RunRecord) -> Result<()> + Send),
 ) -> Result<()> {
+    let o = &o.guided_for(m, b.guided);
     let fly = |chunk: std::ops::Range<u64>| -> Vec<Option<RunRecord>> {
         chunk
             .into_par_iter()

@@ -75,6 +75,8 @@ pub fn sobol_study(
         .build()
         .map_err(|e| Error::Invalid(format!("--threads {threads}: {e}")))?;
     let disps = &m.dispersions;
+    // The guided runs' warm start solved once, as the batch of rows A did.
+    let o = &o.guided_for(m, guided);
     // Flat index t = c·N + j: c = 0 is B's row j, c = 1 + i is A_B⁽ⁱ⁾'s row j.
     let flown: Vec<Option<Vec<f64>>> = pool.install(|| {
         (0..(k as u64 + 1) * n)
