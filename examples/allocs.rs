@@ -1,5 +1,5 @@
 //! Heap allocations per Monte Carlo run, counted by a counting global allocator: the first
-//! `N` runs of the dispersed VSB-30-3 (`vsb::mc::batch::run_one`, plain and guided) flown one
+//! `N` runs of the dispersed VSB-30-3 (`vsb::mc::batch::run_one_with`, plain and guided as a batch flies them) flown one
 //! after the other on this thread. Usage: `cargo run --release --example allocs [N]`.
 //!
 //! Prints allocations (and bytes) per run, split into the dispersed mission (draw + apply), the
@@ -9,7 +9,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
-use vsb::mc::batch::{dispersed_mission, run_one, DEFAULT_SEED};
+use vsb::mc::batch::{dispersed_mission, run_one_with, RunOptions, DEFAULT_SEED};
 use vsb::sim::{FlyOptions, Simulation, Until};
 use vsb::Mission;
 
@@ -89,9 +89,11 @@ fn main() {
     println!("  Simulation::new     {}", per(sim_a, sim_b));
     println!("  fly to burnout      {}", per(fly_a, fly_b));
     for guided in [false, true] {
+        // As a batch flies them: a guided batch solves the nominal warm start once, first.
+        let o = RunOptions::default().guided_for(&mission, guided);
         let ((), a, b) = counted(|| {
             for i in 0..n {
-                std::hint::black_box(run_one(&mission, DEFAULT_SEED, i, guided));
+                std::hint::black_box(run_one_with(&mission, DEFAULT_SEED, i, guided, &o));
             }
         });
         println!(
