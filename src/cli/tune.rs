@@ -63,6 +63,36 @@ fn z(x: f64, decimals: i32) -> f64 {
         x
     }
 }
+/// The last-burnout lines shared by both tune reports: the state, the flight-path angles
+/// (relative, inertial; degrees), the osculating orbit and the outcome against the threshold.
+fn burnout_text(
+    o: &mut String,
+    burnout: &StateJson,
+    fpa_deg: (f64, f64),
+    orbit: &OrbitJson,
+    outcome: &str,
+    orbit_threshold_m: f64,
+) {
+    let b = burnout;
+    let _ = writeln!(
+        o,
+        "\nlast burnout (t = {:.3} s): altitude {:.3} km, speed {:.3} m/s inertial, {:.3} m/s relative",
+        b.time_s, b.altitude_km, b.speed_inertial_m_s, b.speed_relative_m_s
+    );
+    let _ = writeln!(
+        o,
+        "  flight-path angle {:.6}° relative, {:.6}° inertial",
+        z(fpa_deg.0, 6),
+        z(fpa_deg.1, 6)
+    );
+    let _ = writeln!(o, "\nosculating orbit at last burnout: {}", orbit.summary());
+    let _ = writeln!(
+        o,
+        "outcome: {} (orbit threshold {:.1} km)",
+        outcome,
+        orbit_threshold_m / 1e3
+    );
+}
 
 /// The readable report of a solution.
 pub fn tune_text(t: &Tuned, j: &TuneJson, elapsed_s: f64) -> String {
@@ -101,28 +131,13 @@ pub fn tune_text(t: &Tuned, j: &TuneJson, elapsed_s: f64) -> String {
             );
         }
     }
-    let b = &j.burnout;
-    let _ = writeln!(
-        o,
-        "\nlast burnout (t = {:.3} s): altitude {:.3} km, speed {:.3} m/s inertial, {:.3} m/s relative",
-        b.time_s, b.altitude_km, b.speed_inertial_m_s, b.speed_relative_m_s
-    );
-    let _ = writeln!(
-        o,
-        "  flight-path angle {:.6}° relative, {:.6}° inertial",
-        z(j.flight_path_angle_deg, 6),
-        z(j.flight_path_angle_inertial_deg, 6)
-    );
-    let _ = writeln!(
-        o,
-        "\nosculating orbit at last burnout: {}",
-        j.orbit.summary()
-    );
-    let _ = writeln!(
-        o,
-        "outcome: {} (orbit threshold {:.1} km)",
+    burnout_text(
+        &mut o,
+        &j.burnout,
+        (j.flight_path_angle_deg, j.flight_path_angle_inertial_deg),
+        &j.orbit,
         j.outcome,
-        t.mission.orbit_threshold_m() / 1e3
+        t.mission.orbit_threshold_m(),
     );
     let _ = writeln!(
         o,
@@ -220,28 +235,13 @@ pub fn free_text(t: &FreeTuned, j: &FreeJson, elapsed_s: f64) -> String {
         };
         let _ = writeln!(o, "  {} = {:.9}   ({was})", v.key, v.value);
     }
-    let b = &j.burnout;
-    let _ = writeln!(
-        o,
-        "\nlast burnout (t = {:.3} s): altitude {:.3} km, speed {:.3} m/s inertial, {:.3} m/s relative",
-        b.time_s, b.altitude_km, b.speed_inertial_m_s, b.speed_relative_m_s
-    );
-    let _ = writeln!(
-        o,
-        "  flight-path angle {:.6}° relative, {:.6}° inertial",
-        z(j.flight_path_angle_deg, 6),
-        z(j.flight_path_angle_inertial_deg, 6)
-    );
-    let _ = writeln!(
-        o,
-        "\nosculating orbit at last burnout: {}",
-        j.orbit.summary()
-    );
-    let _ = writeln!(
-        o,
-        "outcome: {} (orbit threshold {:.1} km)",
+    burnout_text(
+        &mut o,
+        &j.burnout,
+        (j.flight_path_angle_deg, j.flight_path_angle_inertial_deg),
+        &j.orbit,
         j.outcome,
-        t.mission.orbit_threshold_m() / 1e3
+        t.mission.orbit_threshold_m(),
     );
     let refused = if j.refused > 0 {
         format!(
