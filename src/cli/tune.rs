@@ -315,18 +315,7 @@ fn run_free(args: &TuneArgs, rule: Rule) -> Result<String> {
         None => None,
     };
     let j = free_json(&tuned, &args.target, args.inner_target.as_deref());
-    let mut out = if args.json {
-        serde_json::to_string_pretty(&j).map_err(|e| Error::Encode(e.to_string()))? + "\n"
-    } else {
-        free_text(&tuned, &j, elapsed_s)
-    };
-    if let (Some(path), Some(text)) = (&args.write, rewritten) {
-        write_atomic(path, text.as_bytes())?;
-        if !args.json {
-            let _ = writeln!(out, "wrote the tuned mission to {}", path.display());
-        }
-    }
-    Ok(out)
+    report(args, &j, || free_text(&tuned, &j, elapsed_s), rewritten)
 }
 
 /// Runs `vsb tune`, returning what to print on stdout (and writing `--write FILE`).
@@ -362,10 +351,21 @@ pub fn run_tune(args: &TuneArgs) -> Result<String> {
         None => None,
     };
     let j = tune_json(&tuned, &args.target);
+    report(args, &j, || tune_text(&tuned, &j, elapsed_s), rewritten)
+}
+
+/// What `vsb tune` prints — `j` as JSON with `--json`, else `text()` — after writing the
+/// rewritten mission (`--write FILE`), which every output was built before.
+fn report<J: serde::Serialize>(
+    args: &TuneArgs,
+    j: &J,
+    text: impl FnOnce() -> String,
+    rewritten: Option<String>,
+) -> Result<String> {
     let mut out = if args.json {
-        serde_json::to_string_pretty(&j).map_err(|e| Error::Encode(e.to_string()))? + "\n"
+        serde_json::to_string_pretty(j).map_err(|e| Error::Encode(e.to_string()))? + "\n"
     } else {
-        tune_text(&tuned, &j, elapsed_s)
+        text()
     };
     if let (Some(path), Some(text)) = (&args.write, rewritten) {
         write_atomic(path, text.as_bytes())?;

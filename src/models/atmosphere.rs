@@ -460,13 +460,7 @@ impl Ussa76 {
         if altitude_m >= USSA76_TOP_M {
             return self.upper.at(altitude_m);
         }
-        let z_m = if altitude_m < ALTITUDE_FLOOR_M {
-            ALTITUDE_FLOOR_M
-        } else {
-            altitude_m
-        };
-        let h_m = USSA76_R0_M * z_m / (USSA76_R0_M + z_m);
-        let layer = &self.layers[layer_index(&self.layers, h_m)];
+        let (z_m, h_m, layer) = self.locate(altitude_m);
         let (molecular_temperature_k, pressure_pa) = layer.evaluate(h_m);
         let ratio = molar_mass_ratio(z_m);
         let molar_mass_kg_kmol = USSA76_M0_KG_KMOL * ratio;
@@ -480,6 +474,19 @@ impl Ussa76 {
 }
 
 impl Ussa76 {
+    /// Below 86 km: the geometric altitude `altitude_m` floored ([`ALTITUDE_FLOOR_M`]), its
+    /// geopotential altitude and the layer holding it.
+    #[inline]
+    fn locate(&self, altitude_m: f64) -> (f64, f64, &Layer) {
+        let z_m = if altitude_m < ALTITUDE_FLOOR_M {
+            ALTITUDE_FLOOR_M
+        } else {
+            altitude_m
+        };
+        let h_m = USSA76_R0_M * z_m / (USSA76_R0_M + z_m);
+        (z_m, h_m, &self.layers[layer_index(&self.layers, h_m)])
+    }
+
     /// The speed of sound at `altitude_m`, m/s: `at(altitude_m).speed_of_sound_m_s` bit for
     /// bit, without the pressure.
     #[inline]
@@ -487,13 +494,7 @@ impl Ussa76 {
         if altitude_m >= USSA76_TOP_M {
             return self.upper.speed_of_sound_m_s(altitude_m);
         }
-        let z_m = if altitude_m < ALTITUDE_FLOOR_M {
-            ALTITUDE_FLOOR_M
-        } else {
-            altitude_m
-        };
-        let h_m = USSA76_R0_M * z_m / (USSA76_R0_M + z_m);
-        let layer = &self.layers[layer_index(&self.layers, h_m)];
+        let (z_m, h_m, layer) = self.locate(altitude_m);
         let ratio = molar_mass_ratio(z_m);
         let molar_mass_kg_kmol = USSA76_M0_KG_KMOL * ratio;
         sound_speed_m_s(
