@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Byte-compares what an optimisation must not change: `vsb run --json` of every mission in
-# missions/ (incl. missions/flights/) and `vsb montecarlo -n N --csv` at 1 and 2 threads.
+# missions/ (incl. missions/flights/ and missions/peers/) and `vsb montecarlo -n N --csv` at 1 and 2 threads.
 #
 #   scripts/compare-outputs.sh save DIR [N]    # write the outputs of target/release/vsb to DIR
 #   scripts/compare-outputs.sh check DIR [N]   # rebuild, write them again and diff against DIR
@@ -16,7 +16,7 @@ exe=target/release/vsb
 out="$dir"
 if [ "$mode" = check ]; then out="$(mktemp -d)"; trap 'rm -rf "$out"' EXIT; fi
 mkdir -p "$out"
-for f in missions/*.toml missions/flights/*.toml; do
+for f in missions/*.toml missions/flights/*.toml missions/peers/*.toml; do
   name="$(echo "$f" | tr / _)"
   # A file that is not a flyable mission (e.g. a flight list) records its error instead.
   "$exe" run "$f" --json >"$out/run.$name.json" 2>"$out/run.$name.err" || echo "exit $?" >>"$out/run.$name.err"
