@@ -76,7 +76,7 @@ impl Engine {
     }
 
     /// Thrust at `tau_s` seconds after ignition (zero outside the burn), N.
-    #[inline]
+    #[inline(always)]
     pub fn thrust_n(&self, tau_s: f64) -> f64 {
         if !(0.0..=self.burn_time_s).contains(&tau_s) {
             return 0.0;
