@@ -672,16 +672,24 @@ impl BatchAccumulator {
     fn input_columns(&self, m: &Mission, seed: u64, most: usize) -> (Vec<Vec<f64>>, Vec<usize>) {
         let nd = m.dispersions.len();
         let p = most.min(self.perigee_km.len());
+        let runs: Vec<u64> = self.success_indices().take(p).collect();
+        // Drawn in parallel (each run's draw is its own stream), gathered in push order.
+        let draws: Vec<Option<Vec<f64>>> = runs
+            .par_iter()
+            .map(|&i| {
+                draw_inputs(m, &m.dispersions, seed, i)
+                    .ok()
+                    .filter(|v| v.len() == nd)
+            })
+            .collect();
         let mut x: Vec<Vec<f64>> = (0..nd).map(|_| Vec::with_capacity(p)).collect();
         let mut kept = Vec::with_capacity(p);
-        for (j, i) in self.success_indices().take(p).enumerate() {
-            if let Ok(v) = draw_inputs(m, &m.dispersions, seed, i) {
-                if v.len() == nd {
-                    for (c, xv) in x.iter_mut().zip(v) {
-                        c.push(xv);
-                    }
-                    kept.push(j);
+        for (j, v) in draws.into_iter().enumerate() {
+            if let Some(v) = v {
+                for (c, xv) in x.iter_mut().zip(v) {
+                    c.push(xv);
                 }
+                kept.push(j);
             }
         }
         (x, kept)
@@ -700,7 +708,22 @@ impl BatchAccumulator {
     /// no (run, value) pairs are stored), and for the sensitivities the inputs of the first
     /// [`SENSITIVITY_MAX_RUNS`] successes with their ranks (16 B per input and run, ≤ 1.6 MB
     /// per input whatever N).
+    ///
+    /// The re-draw of the inputs, their ranks and the sensitivities of the results run on
+    /// `b.threads` workers (each column on its own, so the figures are the same at any thread
+    /// count); the sorted result columns are made one at a time, as the memory bound says.
     pub fn summary_at(&self, m: &Mission, b: &Batch, confidence: f64) -> McSummary {
+        let work = || self.summary_on_pool(m, b, confidence);
+        match pool(b.threads) {
+            Ok(p) => p.install(work),
+            // The batch built the same pool: not reachable in practice; the figures do not
+            // depend on where they are computed.
+            Err(_) => work(),
+        }
+    }
+
+    /// [`BatchAccumulator::summary_at`], on the current rayon pool.
+    fn summary_on_pool(&self, m: &Mission, b: &Batch, confidence: f64) -> McSummary {
         // Sensitivities on the first SENSITIVITY_MAX_RUNS successes in run order (all of them
         // in a study of up to 10⁵ runs): their inputs re-drawn, ranked once for every result.
         let names: Vec<String> = m.dispersions.iter().map(|d| d.name.clone()).collect();
@@ -709,9 +732,11 @@ impl BatchAccumulator {
         } else {
             self.input_columns(m, b.seed, SENSITIVITY_MAX_RUNS)
         };
-        let x_ranks: Vec<Vec<f64>> = x.iter().map(|c| ranks(c)).collect();
+        let x_ranks: Vec<Vec<f64>> = x.par_iter().map(|c| ranks(c)).collect();
         let mut distribution = std::collections::BTreeMap::new();
-        let mut sensitivity = std::collections::BTreeMap::new();
+        // Each result's values on the runs kept for the sensitivities (≤ SENSITIVITY_MAX_RUNS
+        // each), regressed on the inputs in parallel once every column is read.
+        let mut sensitivity_y: Vec<(String, Vec<f64>)> = Vec::new();
         let mut summaries: [Option<Summary>; 4] = [None; 4];
         let mut fold = |key: String, col: &[f64], summary: Option<&mut Option<Summary>>| {
             let sorted = finite_sorted(col);
@@ -726,8 +751,7 @@ impl BatchAccumulator {
             }
             drop(sorted);
             if !names.is_empty() {
-                let y: Vec<f64> = kept.iter().map(|&j| col[j]).collect();
-                sensitivity.insert(key, sensitivity_ranked(&names, &x, Some(&x_ranks), &y));
+                sensitivity_y.push((key, kept.iter().map(|&j| col[j]).collect()));
             }
         };
         for (j, s) in summaries.iter_mut().enumerate() {
@@ -742,6 +766,13 @@ impl BatchAccumulator {
             let col = self.impact_range_column(m, k);
             fold(study::impact_range_key(k), &col, None);
         }
+        let sensitivity: std::collections::BTreeMap<String, ResultSensitivity> = sensitivity_y
+            .into_par_iter()
+            .map(|(key, y)| {
+                let s = sensitivity_ranked(&names, &x, Some(&x_ranks), &y);
+                (key, s)
+            })
+            .collect();
         drop((x, x_ranks, kept));
         let (lat0, lon0) = (m.latitude_rad, m.longitude_rad);
         let impact_ellipses: Vec<ImpactEllipse> = slots

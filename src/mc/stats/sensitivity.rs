@@ -158,8 +158,9 @@ pub fn sensitivity_ranked(
         .collect();
     let all = keep.len() == y.len();
     let yk: Vec<f64> = keep.iter().map(|&r| y[r]).collect();
-    let xk: Vec<Vec<f64>> = if all {
-        x.to_vec()
+    // Every run kept (the usual case): the inputs as given, not a copy.
+    let xk: std::borrow::Cow<'_, [Vec<f64>]> = if all {
+        std::borrow::Cow::Borrowed(x)
     } else {
         x.iter()
             .map(|c| keep.iter().map(|&r| c[r]).collect())
