@@ -182,8 +182,16 @@ impl Vehicle {
 
     /// Ignition times of every stage, s.
     pub fn ignition_times_s(&self) -> Vec<f64> {
-        let mut t = 0.0;
         let mut out = Vec::with_capacity(self.stages.len());
+        self.ignition_times_into(&mut out);
+        out
+    }
+
+    /// [`Vehicle::ignition_times_s`] written into `out` (emptied first), so a reused vector
+    /// allocates nothing.
+    pub fn ignition_times_into(&self, out: &mut Vec<f64>) {
+        out.clear();
+        let mut t = 0.0;
         for (k, s) in self.stages.iter().enumerate() {
             if k > 0 {
                 t += s.ignition_delay_s;
@@ -191,29 +199,40 @@ impl Vehicle {
             out.push(t);
             t += s.engine.burn_time_s + s.separation_delay_s;
         }
-        out
     }
 
     /// The dated events of the sequence, in time order (simultaneous events keep their
     /// logical order: burnout, separation, ignition).
     pub fn timeline(&self) -> Vec<(f64, SequenceEvent)> {
-        let n = self.stages.len();
         let ign = self.ignition_times_s();
-        let mut events = Vec::with_capacity(3 * n + 1);
+        let mut events = Vec::with_capacity(3 * self.stages.len() + 1);
+        self.each_sequence_event(&ign, |t, e| events.push((t, e)));
+        events
+    }
+
+    /// Hands each event of [`Vehicle::timeline`] to `f`, in its order, for the stages'
+    /// ignition times `ignition_times_s` ([`Vehicle::ignition_times_s`]): the timeline
+    /// without a vector of its own.
+    pub fn each_sequence_event(
+        &self,
+        ignition_times_s: &[f64],
+        mut f: impl FnMut(f64, SequenceEvent),
+    ) {
+        let n = self.stages.len();
+        let ign = ignition_times_s;
         for (k, s) in self.stages.iter().enumerate() {
             let bo = ign[k] + s.engine.burn_time_s;
-            events.push((ign[k], SequenceEvent::Ignition(k)));
-            events.push((bo, SequenceEvent::Burnout(k)));
+            f(ign[k], SequenceEvent::Ignition(k));
+            f(bo, SequenceEvent::Burnout(k));
             if k + 1 < n {
-                events.push((bo + s.separation_delay_s, SequenceEvent::Separation(k)));
+                f(bo + s.separation_delay_s, SequenceEvent::Separation(k));
             } else {
-                events.push((
+                f(
                     bo + self.payload.separation_delay_s,
                     SequenceEvent::PayloadSeparation,
-                ));
+                );
             }
         }
-        events
     }
 
     /// Mass dropped at a sequence event, kg.

@@ -10,9 +10,10 @@
 use super::dynamics::{Models, Phase};
 use super::events::{Edge, EventKind, Mark, SteeringChange, Watch};
 use super::flight::{
-    Apsis, ApsisKind, Budget, EndReason, Flight, GroundPoint, Snapshot, SpentStage,
+    Apsis, ApsisKind, Budget, EndReason, FlightBuffers, FlightCore, GroundPoint, Snapshot,
+    SpentLists,
 };
-use super::recorder::{angle_of_attack, dynamic_pressure, q_mach, Peak, Recorder};
+use super::recorder::{angle_of_attack, dynamic_pressure, q_mach, Peak, Recorder, RecorderLists};
 use super::state::{Form, FreeY, HoldY, LaunchAngles, NF, NH};
 use super::{
     FlyOptions, Simulation, Until, BAND_HYSTERESIS_MACH, BAND_HYSTERESIS_S, MAX_BAND_SWITCHES,
@@ -252,15 +253,16 @@ struct StopRule {
 }
 
 /// Steering state: attitudes captured at events, kicks in progress.
-struct Steering {
+struct Steering<'b> {
     /// Stage k's held attitude, once its event has happened.
-    held: Vec<Option<Vector3<f64>>>,
+    held: &'b mut Vec<Option<Vector3<f64>>>,
     /// Stage k's kick start pitch, while its kick runs, rad.
-    kick_pitch0: Vec<Option<f64>>,
+    kick_pitch0: &'b mut Vec<Option<f64>>,
 }
 
-/// A flight in progress.
-pub(super) struct Run<'s, F: Form> {
+/// A flight in progress. Its per-stage lists and the recorder's live in the
+/// [`FlightBuffers`] it is flown into (`'b`), so a reused set allocates nothing.
+pub(super) struct Run<'s, 'b, F: Form> {
     sim: &'s Simulation,
     opts: &'s FlyOptions,
     w: f64,
@@ -275,23 +277,29 @@ pub(super) struct Run<'s, F: Form> {
     burning: Option<usize>,
     lowest: Option<usize>,
     /// Ignition time (s) and mass (kg) of each stage.
-    ignition: Vec<(f64, f64)>,
+    ignition: &'b mut Vec<(f64, f64)>,
     ideal_m_s: f64,
     /// |v_I| at lift-off, m/s.
     v0_inertial_m_s: f64,
     band: Band,
-    steering: Steering,
-    rec: Recorder,
+    steering: Steering<'b>,
+    rec: Recorder<'b>,
     burnout: Option<Snapshot>,
     stop: StopRule,
     /// Stage number (0-based), state and dry mass of every separation, for the spent stages.
-    separations: Vec<(usize, Snapshot, f64)>,
+    separations: &'b mut Vec<(usize, Snapshot, f64)>,
+    /// The spent stages flown after the flight, and their recorder's scratch lists.
+    spent: &'b mut SpentLists,
     _form: PhantomData<F>,
 }
 
-impl<'s, F: Form> Run<'s, F> {
-    /// The vehicle on the pad (or at its initial speed).
-    pub fn start(sim: &'s Simulation, opts: &'s FlyOptions) -> Result<Self> {
+impl<'s, 'b, F: Form> Run<'s, 'b, F> {
+    /// The vehicle on the pad (or at its initial speed), its lists in `buf` (emptied first).
+    pub fn start(
+        sim: &'s Simulation,
+        opts: &'s FlyOptions,
+        buf: &'b mut FlightBuffers,
+    ) -> Result<Self> {
         let m = &sim.mission;
         let n = m.vehicle.stages.len();
         let launch = sim.launch_angles();
@@ -333,6 +341,30 @@ impl<'s, F: Form> Run<'s, F> {
             };
             ((span / dt) as usize).min(10_000_000) + 64
         });
+        let FlightBuffers {
+            ignition,
+            held,
+            kick_pitch0,
+            separations,
+            events,
+            samples,
+            apsides,
+            spent,
+        } = buf;
+        ignition.clear();
+        ignition.resize(n, (0.0, 0.0));
+        held.clear();
+        held.resize(n, None);
+        kick_pitch0.clear();
+        kick_pitch0.resize(n, None);
+        separations.clear();
+        separations.reserve(n);
+        spent.stages.clear();
+        let lists = RecorderLists {
+            events,
+            samples,
+            apsides,
+        };
         Ok(Run {
             sim,
             opts,
@@ -347,15 +379,12 @@ impl<'s, F: Form> Run<'s, F> {
             mark_i: 0,
             burning: None,
             lowest: Some(0),
-            ignition: vec![(0.0, 0.0); n],
+            ignition,
             ideal_m_s: 0.0,
             v0_inertial_m_s: s0.v_inertial.norm(),
             band: Band::new(&sim.models, mach0),
-            steering: Steering {
-                held: vec![None; n],
-                kick_pitch0: vec![None; n],
-            },
-            rec: Recorder::new(opts.sample_dt_s, rows, 4 * n + 8, s0.altitude_m()),
+            steering: Steering { held, kick_pitch0 },
+            rec: Recorder::new(lists, opts.sample_dt_s, rows, 4 * n + 8, s0.altitude_m()),
             burnout: None,
             stop: StopRule {
                 time_s: match opts.until {
@@ -364,13 +393,14 @@ impl<'s, F: Form> Run<'s, F> {
                 },
                 at_apogee: false,
             },
-            separations: Vec::with_capacity(n),
+            separations,
+            spent,
             _form: PhantomData,
         })
     }
 
-    /// Flies to the stop rule's end and returns the flight.
-    pub fn fly(mut self) -> Result<Flight> {
+    /// Flies to the stop rule's end and returns the flight (its lists stay in the buffers).
+    pub fn fly(mut self) -> Result<FlightCore> {
         let end_reason = loop {
             self.apply_marks()?;
             if self.t >= self.stop.time_s {
@@ -897,7 +927,7 @@ impl<'s, F: Form> Run<'s, F> {
     }
 
     /// The flight's result.
-    fn finish(self, end_reason: EndReason) -> Result<Flight> {
+    fn finish(self, end_reason: EndReason) -> Result<FlightCore> {
         let m = &self.sim.mission;
         let end = self.snap();
         let Some(bo) = self.burnout else {
@@ -929,18 +959,15 @@ impl<'s, F: Form> Run<'s, F> {
             initial_inertial_speed_m_s: self.v0_inertial_m_s,
             final_inertial_speed_m_s: bo.v_inertial.norm(),
         };
-        let spent_stages: Vec<SpentStage> = if self.opts.spent_stages {
-            self.separations
-                .iter()
-                .map(|(k, s, dm)| super::spent::fly(self.sim, self.opts, *k, s, *dm))
-                .collect::<Result<_>>()?
-        } else {
-            Vec::new()
-        };
+        if self.opts.spent_stages {
+            for (k, s, dm) in self.separations.iter() {
+                let st = super::spent::fly(self.sim, self.opts, *k, s, *dm, &mut self.spent.lists)?;
+                self.spent.stages.push(st);
+            }
+        }
         let impact = (end_reason == EndReason::Impact)
             .then(|| GroundPoint::under(&end, m.latitude_rad, m.longitude_rad));
-        Ok(Flight {
-            events: self.rec.events,
+        Ok(FlightCore {
             elements: bo.elements(),
             burnout: bo,
             max_altitude: self.rec.max_alt,
@@ -950,12 +977,9 @@ impl<'s, F: Form> Run<'s, F> {
             max_q_alpha: self.rec.q_alpha,
             budget,
             stats: self.stats,
-            samples: self.rec.samples,
-            apsides: self.rec.apsides,
             end,
             end_reason,
             impact,
-            spent_stages,
         })
     }
 

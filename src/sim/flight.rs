@@ -272,6 +272,126 @@ pub struct Flight {
     pub spent_stages: Vec<SpentStage>,
 }
 
+/// A flight's results without its lists: what [`super::Simulation::fly_into`] returns. The
+/// events, trajectory rows, apsides and spent stages stay in the [`FlightBuffers`] it was flown
+/// into ([`FlightBuffers::spent_stages`]; [`FlightBuffers::into_flight`] makes the whole
+/// [`Flight`]). Every field is the [`Flight`] field of the same name.
+#[derive(Clone, Copy, Debug)]
+pub struct FlightCore {
+    /// State at the last stage's burnout.
+    pub burnout: Snapshot,
+    /// Osculating elements at last burnout.
+    pub elements: Elements,
+    /// Highest altitude on the flown trajectory and its time, (m, s).
+    pub max_altitude: (f64, f64),
+    /// Maximum dynamic pressure and its time, (Pa, s) (zero unless tracked).
+    pub max_dynamic_pressure: (f64, f64),
+    /// Maximum Mach number and its time (zero unless tracked).
+    pub max_mach: (f64, f64),
+    /// Largest angle of attack off the launcher up to last burnout and its time, (rad, s).
+    pub max_angle_of_attack: (f64, f64),
+    /// Largest product of dynamic pressure and angle of attack and its time, (Pa·rad, s).
+    pub max_q_alpha: (f64, f64),
+    /// ΔV budget to last burnout.
+    pub budget: Budget,
+    /// Integrator work.
+    pub stats: Stats,
+    /// Final state.
+    pub end: Snapshot,
+    /// Why it stopped.
+    pub end_reason: EndReason,
+    /// Where the flight itself came down, when it ended by impact.
+    pub impact: Option<GroundPoint>,
+}
+
+/// Storage a flight keeps its lists in (per-stage state, separations, events, trajectory rows,
+/// apsides, spent stages), reusable from one flight to the next: a Monte Carlo worker flies
+/// every run into the same set ([`super::Simulation::fly_into`]), which then allocates nothing
+/// once the lists have grown to a flight's size. Each flight empties them first.
+#[derive(Debug, Default)]
+pub struct FlightBuffers {
+    /// Ignition time (s) and mass (kg) of each stage.
+    pub(super) ignition: Vec<(f64, f64)>,
+    /// Stage k's held attitude, once captured.
+    pub(super) held: Vec<Option<Vector3<f64>>>,
+    /// Stage k's kick start pitch while its kick runs, rad.
+    pub(super) kick_pitch0: Vec<Option<f64>>,
+    /// Stage number (0-based), state and dry mass of every separation.
+    pub(super) separations: Vec<(usize, Snapshot, f64)>,
+    /// Events in time order, unnamed until [`FlightBuffers::into_flight`].
+    pub(super) events: Vec<FlightEvent>,
+    /// Trajectory rows.
+    pub(super) samples: Vec<Sample>,
+    /// Apsides after last burnout.
+    pub(super) apsides: Vec<Apsis>,
+    /// Spent stages and their recorder's scratch lists.
+    pub(super) spent: SpentLists,
+}
+
+/// The spent stages of a flight and the lists their ballistic flights record into.
+#[derive(Debug, Default)]
+pub(super) struct SpentLists {
+    /// The spent stages flown, in separation order.
+    pub stages: Vec<SpentStage>,
+    /// Scratch of each spent stage's recorder (its events and apsides are not kept; its
+    /// trajectory rows move into the [`SpentStage`]).
+    pub lists: ScratchLists,
+}
+
+/// A recorder's lists, as scratch.
+#[derive(Debug, Default)]
+pub(super) struct ScratchLists {
+    pub events: Vec<FlightEvent>,
+    pub samples: Vec<Sample>,
+    pub apsides: Vec<Apsis>,
+}
+
+impl FlightBuffers {
+    /// Empty buffers (they grow on the first flight).
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The spent stages of the last flight flown into these buffers (empty unless
+    /// [`super::FlyOptions::spent_stages`]).
+    pub fn spent_stages(&self) -> &[SpentStage] {
+        &self.spent.stages
+    }
+
+    /// The whole [`Flight`] of `core`, flown into these buffers: their lists move into it and
+    /// the events get their names ([`EventKind`]'s `Display`).
+    pub fn into_flight(self, core: FlightCore) -> Flight {
+        let FlightBuffers {
+            mut events,
+            samples,
+            apsides,
+            spent,
+            ..
+        } = self;
+        for e in &mut events {
+            e.name = e.kind.to_string();
+        }
+        Flight {
+            events,
+            burnout: core.burnout,
+            elements: core.elements,
+            max_altitude: core.max_altitude,
+            max_dynamic_pressure: core.max_dynamic_pressure,
+            max_mach: core.max_mach,
+            max_angle_of_attack: core.max_angle_of_attack,
+            max_q_alpha: core.max_q_alpha,
+            budget: core.budget,
+            stats: core.stats,
+            samples,
+            apsides,
+            end: core.end,
+            end_reason: core.end_reason,
+            impact: core.impact,
+            spent_stages: spent.stages,
+        }
+    }
+}
+
 /// A point on the ground: where and when something came down, and how far from the site.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GroundPoint {

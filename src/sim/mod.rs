@@ -24,8 +24,8 @@ mod tests;
 
 pub use events::EventKind;
 pub use flight::{
-    great_circle_m, Apsis, ApsisKind, Budget, EndReason, Flight, FlightEvent, GroundPoint,
-    Revolution, Sample, Snapshot, SpentFate, SpentStage,
+    great_circle_m, Apsis, ApsisKind, Budget, EndReason, Flight, FlightBuffers, FlightCore,
+    FlightEvent, GroundPoint, Revolution, Sample, Snapshot, SpentFate, SpentStage,
 };
 pub use state::{LaunchAngles, Losses};
 
@@ -33,7 +33,7 @@ use crate::consts::R_EARTH_M;
 use crate::error::{Error, Result};
 use crate::mission::Mission;
 use crate::models::geodesy::Figure;
-use crate::models::steering::Law;
+use crate::models::steering::{Law, TimeFrom};
 use crate::vehicle::SequenceEvent;
 use driver::Run;
 use dynamics::Models;
@@ -115,7 +115,9 @@ pub struct FlyOptions {
     pub spent_stages: bool,
 }
 
-/// A mission ready to fly: models built once, immutable, shareable across threads.
+/// A mission ready to fly: models built once, immutable, shareable across threads. A worker
+/// that flies many variants of one mission can keep one `Simulation`, change its `mission` in
+/// place and [`Simulation::rebuild`] it, which reuses its storage.
 #[derive(Debug, Clone)]
 pub struct Simulation {
     /// The mission.
@@ -153,18 +155,59 @@ impl Simulation {
             wind: mission.wind.clone(),
             figure: mission.figure,
         };
-        let ignition_times_s = mission.vehicle.ignition_times_s();
-        let marks = marks_of(&mission, &ignition_times_s);
-        Simulation {
+        let mut sim = Simulation {
             mission,
             models,
-            ignition_times_s,
-            marks,
+            ignition_times_s: Vec::new(),
+            marks: Vec::new(),
+        };
+        sim.rebuild_timeline();
+        sim
+    }
+
+    /// Brings the models, ignition times and timeline up to date with `self.mission` after it
+    /// was changed in place: the same state as `Simulation::new(self.mission)`, without
+    /// allocating once the vectors have grown (the drag and wind models are copied only when
+    /// they differ beyond the Cd scale, e.g. a dispersed wind).
+    pub fn rebuild(&mut self) {
+        let m = &self.mission;
+        let models = &mut self.models;
+        models.atmosphere = m.atmosphere_model();
+        models.gravity = m.gravity;
+        models.drag.cd_scale = m.drag.cd_scale;
+        if models.drag != m.drag {
+            models.drag.clone_from(&m.drag);
         }
+        models.omega_rad_s = m.earth_rotation_rad_s;
+        if models.wind != m.wind {
+            models.wind.clone_from(&m.wind);
+        }
+        models.figure = m.figure;
+        self.rebuild_timeline();
+    }
+
+    /// Ignition times and marks of `self.mission`, in place.
+    fn rebuild_timeline(&mut self) {
+        self.mission
+            .vehicle
+            .ignition_times_into(&mut self.ignition_times_s);
+        marks_into(&self.mission, &self.ignition_times_s, &mut self.marks);
     }
 
     /// Flies the mission.
     pub fn fly(&self, opts: &FlyOptions) -> Result<Flight> {
+        let mut buf = FlightBuffers::new();
+        let core = self.fly_into(opts, &mut buf)?;
+        Ok(buf.into_flight(core))
+    }
+
+    /// Flies the mission with its lists in `buf` (emptied first): the flight of
+    /// [`Simulation::fly`], bit for bit, whose events (unnamed), trajectory rows, apsides and
+    /// spent stages stay in `buf` ([`FlightBuffers::spent_stages`],
+    /// [`FlightBuffers::into_flight`]). A caller that flies many flights into one `buf` (a
+    /// Monte Carlo worker) allocates nothing once it has grown; only an error builds its
+    /// message.
+    pub fn fly_into(&self, opts: &FlyOptions, buf: &mut FlightBuffers) -> Result<FlightCore> {
         if opts.formulation == Formulation::Spherical
             && self.mission.elevation_rad.cos() < SPHERICAL_MIN_COS_ELEVATION
         {
@@ -210,8 +253,8 @@ impl Simulation {
             }
         }
         match opts.formulation {
-            Formulation::Cartesian => Run::<Cart>::start(self, opts)?.fly(),
-            Formulation::Spherical => Run::<Sph>::start(self, opts)?.fly(),
+            Formulation::Cartesian => Run::<Cart>::start(self, opts, buf)?.fly(),
+            Formulation::Spherical => Run::<Sph>::start(self, opts, buf)?.fly(),
         }
     }
 
@@ -253,54 +296,67 @@ impl Simulation {
     }
 }
 
-/// The flight's timeline: the vehicle's sequence, then the steering programmes' kick starts
-/// and ends and table rows inside each stage's window, in time order (simultaneous marks keep
-/// that order).
-fn marks_of(mission: &Mission, ignition_times_s: &[f64]) -> Vec<(f64, Mark)> {
+/// The flight's timeline, written into `marks` (emptied first): the vehicle's sequence, then
+/// the steering programmes' kick starts and ends and table rows inside each stage's window, in
+/// time order (simultaneous marks keep that order). The steering times are those of
+/// [`crate::models::steering::Steering::breakpoints_s`], computed here without its vector.
+fn marks_into(mission: &Mission, ignition_times_s: &[f64], marks: &mut Vec<(f64, Mark)>) {
     let veh = &mission.vehicle;
-    let seq = veh.timeline();
     let n = veh.stages.len();
+    marks.clear();
+    veh.each_sequence_event(ignition_times_s, |t, e| marks.push((t, Mark::Sequence(e))));
+    let n_seq = marks.len();
     // Stage k steers from the previous separation (lift-off for stage 1) to its own.
-    let window = |k: usize| {
+    let window = |seq: &[(f64, Mark)], k: usize| {
+        let time_of = |ev: SequenceEvent| {
+            seq.iter()
+                .find(|(_, e)| *e == Mark::Sequence(ev))
+                .map(|e| e.0)
+        };
         let starts = if k == 0 {
             0.0
         } else {
-            seq.iter()
-                .find(|(_, e)| *e == SequenceEvent::Separation(k - 1))
-                .map_or(0.0, |e| e.0)
+            time_of(SequenceEvent::Separation(k - 1)).unwrap_or(0.0)
         };
-        let ends = seq
-            .iter()
-            .find(|(_, e)| {
-                *e == if k + 1 < n {
-                    SequenceEvent::Separation(k)
-                } else {
-                    SequenceEvent::PayloadSeparation
-                }
-            })
-            .map_or(f64::INFINITY, |e| e.0);
+        let ends = time_of(if k + 1 < n {
+            SequenceEvent::Separation(k)
+        } else {
+            SequenceEvent::PayloadSeparation
+        })
+        .unwrap_or(f64::INFINITY);
         (starts, ends)
     };
-    let mut marks: Vec<(f64, Mark)> = seq.iter().map(|&(t, e)| (t, Mark::Sequence(e))).collect();
     for (k, st) in veh.stages.iter().enumerate() {
         let p = &st.steering;
-        let bp = p.breakpoints_s(ignition_times_s[k]);
-        match p.law {
-            Law::Table { .. } => {
-                let (a, b) = window(k);
-                marks.extend(
-                    bp.into_iter()
-                        .filter(|&t| t > a && t < b && t > 0.0)
-                        .map(|t| (t, Mark::TableRow(k))),
-                );
+        match &p.law {
+            Law::Table {
+                time_from, time_s, ..
+            } => {
+                let (a, b) = window(&marks[..n_seq], k);
+                let t0 = match time_from {
+                    TimeFrom::Liftoff => 0.0,
+                    TimeFrom::Ignition => ignition_times_s[k],
+                } + p.time_shift_s;
+                for t in time_s {
+                    let t = t0 + t;
+                    if t > a && t < b && t > 0.0 {
+                        marks.push((t, Mark::TableRow(k)));
+                    }
+                }
             }
-            Law::PitchKick { .. } => {
-                marks.push((bp[0], Mark::KickStart(k)));
-                marks.push((bp[1], Mark::KickEnd(k)));
+            Law::PitchKick {
+                start_s,
+                duration_s,
+                ..
+            } => {
+                let t0 = ignition_times_s[k] + start_s + p.time_shift_s;
+                marks.push((t0, Mark::KickStart(k)));
+                marks.push((t0 + duration_s, Mark::KickEnd(k)));
             }
             Law::GravityTurn | Law::InertialHold { .. } => {}
         }
     }
+    // Stable, so simultaneous marks keep their order (its scratch is on the stack for the
+    // few dozen marks of a flight).
     marks.sort_by(|a, b| a.0.total_cmp(&b.0));
-    marks
 }

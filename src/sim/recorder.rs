@@ -11,12 +11,16 @@ use nalgebra::SVector;
 /// A running maximum: (value, time in s).
 pub(super) type Extremum = (f64, f64);
 
-/// The recorder of one flight.
-pub(super) struct Recorder {
-    /// Events in time order.
-    pub events: Vec<FlightEvent>,
+/// The recorder of one flight. Its lists live in storage the caller owns ([`RecorderLists`]),
+/// so a flight flown into reused buffers ([`super::FlightBuffers`]) allocates nothing once they
+/// have grown to its size.
+pub(super) struct Recorder<'b> {
+    /// Events in time order. Their names are left empty here and written when a
+    /// [`super::Flight`] is built ([`super::FlightBuffers`]): the lean Monte Carlo path never
+    /// reads them.
+    pub events: &'b mut Vec<FlightEvent>,
     /// Trajectory rows.
-    pub samples: Vec<Sample>,
+    pub samples: &'b mut Vec<Sample>,
     /// Sampling interval, s (`None`: no samples).
     pub sample_dt_s: Option<f64>,
     /// Time of the next sample, s.
@@ -32,22 +36,44 @@ pub(super) struct Recorder {
     /// Maximum product of dynamic pressure and angle of attack, Pa·rad.
     pub q_alpha: Extremum,
     /// Apsides after last burnout.
-    pub apsides: Vec<Apsis>,
+    pub apsides: &'b mut Vec<Apsis>,
     /// Altitude at the end of the last accepted step (for error messages), m.
     pub last_alt_m: f64,
 }
 
-impl Recorder {
-    /// An empty recorder with room for `rows` samples (reserved up front so the observer does
-    /// not grow the vector while integrating).
-    pub fn new(sample_dt_s: Option<f64>, rows: usize, events: usize, alt0_m: f64) -> Self {
+/// The storage a [`Recorder`] writes into: events, trajectory rows, apsides.
+pub(super) struct RecorderLists<'b> {
+    pub events: &'b mut Vec<FlightEvent>,
+    pub samples: &'b mut Vec<Sample>,
+    pub apsides: &'b mut Vec<Apsis>,
+}
+
+impl<'b> Recorder<'b> {
+    /// A recorder over `lists` (emptied), with room for `rows` samples and `events` events
+    /// (reserved up front so the observer does not grow the vectors while integrating; a
+    /// reused list that is already large enough is not touched).
+    pub fn new(
+        lists: RecorderLists<'b>,
+        sample_dt_s: Option<f64>,
+        rows: usize,
+        events: usize,
+        alt0_m: f64,
+    ) -> Self {
+        let RecorderLists {
+            events: ev,
+            samples,
+            apsides,
+        } = lists;
+        ev.clear();
+        ev.reserve(events);
+        samples.clear();
+        if sample_dt_s.is_some() {
+            samples.reserve(rows);
+        }
+        apsides.clear();
         Recorder {
-            events: Vec::with_capacity(events),
-            samples: if sample_dt_s.is_some() {
-                Vec::with_capacity(rows)
-            } else {
-                Vec::new()
-            },
+            events: ev,
+            samples,
             sample_dt_s,
             next_sample_s: 0.0,
             max_alt: (alt0_m, 0.0),
@@ -55,20 +81,20 @@ impl Recorder {
             mach: (0.0, 0.0),
             aoa: (0.0, 0.0),
             q_alpha: (0.0, 0.0),
-            apsides: Vec::new(),
+            apsides,
             last_alt_m: alt0_m,
         }
     }
 
     /// Records an event (and its trajectory row when sampling).
     pub fn event(&mut self, models: &Models, ph: &Phase<'_>, kind: EventKind, s: Snapshot) {
-        let name = kind.to_string();
         if self.sample_dt_s.is_some() {
             self.samples
-                .push(sample(models, ph, &s, Some(name.clone())));
+                .push(sample(models, ph, &s, Some(kind.to_string())));
         }
         self.events.push(FlightEvent {
-            name,
+            // Named when a `Flight` is built (`FlightBuffers::take_flight`).
+            name: String::new(),
             kind,
             state: s,
         });

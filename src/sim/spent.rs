@@ -6,8 +6,8 @@
 use super::driver::{band_chatter, numerical_error, run_arc, ArcSpec, Band};
 use super::dynamics::Phase;
 use super::events::{Edge, EventKind, Watch};
-use super::flight::{GroundPoint, Snapshot, SpentFate, SpentStage};
-use super::recorder::Recorder;
+use super::flight::{GroundPoint, ScratchLists, Snapshot, SpentFate, SpentStage};
+use super::recorder::{Recorder, RecorderLists};
 use super::state::{Cart, Form, FreeY};
 use super::{FlyOptions, Simulation, MAX_COAST_S};
 use crate::error::Result;
@@ -15,13 +15,15 @@ use crate::models::steering::Command;
 use crate::numerics::integrate::Dense;
 use crate::numerics::integrate::Stats;
 
-/// Flies stage `k`'s structure (mass `dry_kg`) from its separation state `s`.
+/// Flies stage `k`'s structure (mass `dry_kg`) from its separation state `s`, its recorder
+/// writing into `lists` (its trajectory rows then move into the result).
 pub(super) fn fly(
     sim: &Simulation,
     opts: &FlyOptions,
     k: usize,
     s: &Snapshot,
     dry_kg: f64,
+    lists: &mut ScratchLists,
 ) -> Result<SpentStage> {
     let m = &sim.mission;
     let models = &sim.models;
@@ -64,7 +66,12 @@ pub(super) fn fly(
     let rows = opts
         .sample_dt_s
         .map_or(0, |dt| ((2000.0 / dt) as usize).min(1_000_000) + 16);
-    let mut rec = Recorder::new(opts.sample_dt_s, rows, 4, sep.altitude_m());
+    let lists = RecorderLists {
+        events: &mut lists.events,
+        samples: &mut lists.samples,
+        apsides: &mut lists.apsides,
+    };
+    let mut rec = Recorder::new(lists, opts.sample_dt_s, rows, 4, sep.altitude_m());
     rec.event(models, &phase(&band), EventKind::Separation(k), sep);
     rec.next_sample_s = sep.t;
     let mut stats = Stats::default();
@@ -133,6 +140,6 @@ pub(super) fn fly(
         stage: k + 1,
         separation: sep,
         fate,
-        samples: rec.samples,
+        samples: std::mem::take(rec.samples),
     })
 }
