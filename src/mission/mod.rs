@@ -30,7 +30,7 @@ pub use file::{
     WindFile, WindModelKind,
 };
 pub(crate) use rules::show_bound;
-pub use rules::{areal_mass_ok, limits, Rule};
+pub use rules::{areal_mass_holds, areal_mass_ok, limits, Rule};
 
 use crate::dispersion::Dispersion;
 use crate::error::{Error, Result};
@@ -333,6 +333,12 @@ impl Mission {
     /// The same mission with stage `stage_index`'s (0-based) ignition delay replaced, checked
     /// by the rule of the file's `ignition_delay_s` (≥ 0, and 0 for the first stage).
     pub fn with_ignition_delay(mut self, stage_index: usize, s: f64) -> Result<Mission> {
+        self.set_ignition_delay(stage_index, s)?;
+        Ok(self)
+    }
+
+    /// [`Mission::with_ignition_delay`] in place (unchanged on an error).
+    pub fn set_ignition_delay(&mut self, stage_index: usize, s: f64) -> Result<()> {
         let n = self.vehicle.stages.len();
         if stage_index >= n {
             return Err(Error::Invalid(format!(
@@ -343,7 +349,7 @@ impl Mission {
         }
         ignition_delay_ok(stage_index, s).map_err(Error::Invalid)?;
         self.vehicle.stages[stage_index].ignition_delay_s = s;
-        Ok(self)
+        Ok(())
     }
 
     /// The same mission with the launch elevation replaced, degrees, checked by the rule of

@@ -142,14 +142,19 @@ pub mod limits {
     pub const MIN_AREAL_MASS_KG_M2: f64 = 1.0;
 }
 
+/// Whether a body of `mass_kg` on `area_m2` passes [`areal_mass_ok`] (no message built).
+pub fn areal_mass_holds(mass_kg: f64, area_m2: f64) -> bool {
+    // Non-finite masses and bad areas have their own messages.
+    mass_kg / area_m2 >= limits::MIN_AREAL_MASS_KG_M2 || !(mass_kg.is_finite() && area_m2 > 0.0)
+}
+
 /// The areal-mass rule ([`limits::MIN_AREAL_MASS_KG_M2`]) of a body of `mass_kg` on `area_m2`,
 /// named by `what` (e.g. `"stage 2: structural_mass_kg"`).
 pub fn areal_mass_ok(what: &str, mass_kg: f64, area_m2: f64) -> Result<(), String> {
-    let areal = mass_kg / area_m2;
-    if areal >= limits::MIN_AREAL_MASS_KG_M2 || !(mass_kg.is_finite() && area_m2 > 0.0) {
-        // Non-finite masses and bad areas have their own messages.
+    if areal_mass_holds(mass_kg, area_m2) {
         return Ok(());
     }
+    let areal = mass_kg / area_m2;
     Err(format!(
         "{what} of {} kg on a reference area of {} m² is {} kg/m²: a body flown alone needs at \
          least {} kg/m² (lighter than any rocket body; below it the fall is a drift, not a \
@@ -209,13 +214,18 @@ impl Check {
 
 /// The ignition-delay rule of stage `k` (0-based): ≥ 0, and 0 for the first stage.
 pub(super) fn ignition_delay_ok(k: usize, x: f64) -> std::result::Result<(), String> {
-    let key = format!("stage {}: ignition_delay_s", k + 1);
+    // Named for a message only (a guided Monte Carlo run sets delays without allocating).
+    let key = || format!("stage {}: ignition_delay_s", k + 1);
     if k == 0 && x.abs() > 0.0 {
         return Err(format!(
-            "{key} must be 0 for the first stage (it ignites at liftoff, t = 0) (got {x})"
+            "{} must be 0 for the first stage (it ignites at liftoff, t = 0) (got {x})",
+            key()
         ));
     }
-    limits::IGNITION_DELAY_S.check(&key, x).map(|_| ())
+    if limits::IGNITION_DELAY_S.holds(x) {
+        return Ok(());
+    }
+    limits::IGNITION_DELAY_S.check(&key(), x).map(|_| ())
 }
 
 /// Refuses the keys of `given` (name, present) that `allowed` does not list.
