@@ -54,7 +54,7 @@ use crate::numerics::bracket::{
     Memo, Target,
 };
 use crate::orbit::Elements;
-use crate::sim::{Flight, FlyOptions, Formulation, Simulation, Until};
+use crate::sim::{Flight, FlightBuffers, FlyOptions, Formulation, Simulation, Until};
 
 pub mod free;
 
@@ -248,8 +248,10 @@ impl WarmStart {
         let t = solve_ignition_delay(m, &Rule::FlightPathAngle)?;
         let d = t.ignition_delay_s;
         let h = WARM_DIFF_STEP_S.min(d);
-        let phi = |x: f64| -> Result<f64> {
-            phi_at(m, t.stage_index, x)?.ok_or_else(|| {
+        let mut trial = Simulation::new(m.clone());
+        let mut buf = FlightBuffers::new();
+        let mut phi = |x: f64| -> Result<f64> {
+            phi_at(&mut trial, &mut buf, t.stage_index, x)?.ok_or_else(|| {
                 warm_err(
                     m,
                     format!("the flight at {x} s beside the nominal solution {d} s"),
@@ -285,11 +287,14 @@ fn warm_err(m: &Mission, what: String) -> Error {
     .into()
 }
 
-/// φ (relative flight-path angle at last burnout, rad) of `m` with stage `k`'s ignition delay
-/// `d`; `None` when the flight ends before last burnout.
-fn phi_at(m: &Mission, k: usize, d: f64) -> Result<Option<f64>> {
-    let m = m.clone().with_ignition_delay(k, d)?;
-    Ok(fly_to_burnout(m, Formulation::Cartesian)?.map(|f| f.burnout.flight_path_angle_rad()))
+/// φ (relative flight-path angle at last burnout, rad) of `sim`'s mission with stage `k`'s
+/// ignition delay set to `d` (in place: `sim` is a scratch, rebuilt for it, and flown into
+/// `buf`, so a trial allocates nothing); `None` when the flight ends before last burnout.
+fn phi_at(sim: &mut Simulation, buf: &mut FlightBuffers, k: usize, d: f64) -> Result<Option<f64>> {
+    sim.mission.set_ignition_delay(k, d)?;
+    sim.rebuild();
+    let f = feasible(sim.fly_into(&burnout_options(Formulation::Cartesian), buf))?;
+    Ok(f.map(|f| f.burnout.flight_path_angle_rad()))
 }
 
 /// The last stage's φ = 0 ignition delay of `mission` (a guided run's model), started from a
@@ -301,15 +306,34 @@ fn phi_at(m: &Mission, k: usize, d: f64) -> Result<Option<f64>> {
 /// convergence within [`WARM_MAX_FLIGHTS`] flights falls back to the full search
 /// ([`solve_ignition_delay`]), so every mission that solves there solves here.
 pub fn solve_ignition_delay_warm(mission: &Mission, w: &WarmStart) -> Result<WarmSolved> {
+    let mut sim = Simulation::new(mission.clone());
+    solve_ignition_delay_warm_in(&mut sim, w, &mut FlightBuffers::new())
+}
+
+/// [`solve_ignition_delay_warm`] of `sim`'s mission, its trial flights flown by `sim` itself
+/// (its last stage's delay changed in place, then restored) into `buf`: what a Monte Carlo
+/// worker calls with its scratch, so the warm iteration allocates nothing (the full search it
+/// may fall back to does).
+pub fn solve_ignition_delay_warm_in(
+    sim: &mut Simulation,
+    w: &WarmStart,
+    buf: &mut FlightBuffers,
+) -> Result<WarmSolved> {
     let flights = Cell::new(0);
-    match warm_secant(mission, w, &flights) {
+    let k = sim.mission.vehicle.stages.len().saturating_sub(1);
+    let d0 = sim.mission.vehicle.stages[k].ignition_delay_s;
+    let found = warm_secant(sim, buf, w, &flights);
+    // The mission's own delay back (the full search starts from it).
+    sim.mission.vehicle.stages[k].ignition_delay_s = d0;
+    sim.rebuild();
+    match found {
         Some(d) => Ok(WarmSolved {
             ignition_delay_s: d,
             flights: flights.get(),
             fell_back: false,
         }),
         None => {
-            let t = solve_ignition_delay(mission, &Rule::FlightPathAngle)?;
+            let t = solve_ignition_delay(&sim.mission, &Rule::FlightPathAngle)?;
             Ok(WarmSolved {
                 ignition_delay_s: t.ignition_delay_s,
                 flights: flights.get() + t.evaluations,
@@ -331,16 +355,21 @@ pub struct WarmSolved {
 }
 
 /// The secant iteration of [`solve_ignition_delay_warm`]; `None` to fall back.
-fn warm_secant(mission: &Mission, w: &WarmStart, flights: &Cell<usize>) -> Option<f64> {
-    let n = mission.vehicle.stages.len();
+fn warm_secant(
+    sim: &mut Simulation,
+    buf: &mut FlightBuffers,
+    w: &WarmStart,
+    flights: &Cell<usize>,
+) -> Option<f64> {
+    let n = sim.mission.vehicle.stages.len();
     if n < 2 || !(w.delay_s.is_finite() && w.slope_rad_per_s.is_finite()) {
         return None;
     }
     let k = n - 1;
     let valid = |x: f64| x.is_finite() && (0.0..=DEFAULT_MAX_DELAY_S).contains(&x);
-    let phi = |x: f64| {
+    let mut phi = |x: f64| {
         flights.set(flights.get() + 1);
-        phi_at(mission, k, x).ok().flatten()
+        phi_at(sim, buf, k, x).ok().flatten()
     };
     let (mut x0, mut f0) = (w.delay_s, phi(w.delay_s)?);
     if f0 == 0.0 {
@@ -628,14 +657,24 @@ fn apogee_km_of_neg_inv(q: f64) -> String {
 /// Flies `m` to last burnout; `None` when the flight ends first (infeasible), an error for a
 /// broken flight.
 fn fly_to_burnout(m: Mission, formulation: Formulation) -> Result<Option<Flight>> {
-    let sim = Simulation::new(m);
-    match sim.fly(&FlyOptions {
+    feasible(Simulation::new(m).fly(&burnout_options(formulation)))
+}
+
+/// The options of a flight to last burnout, nothing else tracked.
+fn burnout_options(formulation: Formulation) -> FlyOptions {
+    FlyOptions {
         formulation,
         until: Until::Burnout,
         sample_dt_s: None,
         track_extrema: false,
         spent_stages: false,
-    }) {
+    }
+}
+
+/// A flight's result as the search sees it: `None` when it ended before last burnout
+/// (infeasible), an error for a broken flight.
+fn feasible<T>(flight: Result<T>) -> Result<Option<T>> {
+    match flight {
         Ok(f) => Ok(Some(f)),
         // Exhaustive on purpose: a new flight failure must be classified here.
         Err(Error::Flight(e)) => match e {

@@ -2,9 +2,11 @@
 //! dispersed mission, every value checked by the rule of its mission-file key
 //! ([`crate::mission::limits`]).
 
+use crate::consts::G0_M_S2;
 use crate::dispersion::{Dispersion, Target};
 use crate::mission::{limits, Departure, Mission, Rule};
 use crate::models::propulsion::{Engine, ThrustLaw};
+use crate::vehicle::Stage;
 
 /// The nominal value of `target` in `m`, in the target's unit (degrees for angles, 1 for the
 /// scale factors, the current bias or shift — 0 as read from a file — for steering and wind).
@@ -108,30 +110,114 @@ pub fn reach(m: &Mission) -> Vec<Reach> {
         .collect()
 }
 
-/// Rebuilds stage k's engine after its Isp, propellant or thrust scale changed.
-fn rebuild_engine(e: &Engine, isp_s: f64, propellant_kg: f64, burn_scale: f64) -> Engine {
-    match &e.law {
+/// Rebuilds engine `e` in place after its Isp, propellant or thrust scale changed: `e` holds
+/// the nominal engine (with the new `isp_s`), which becomes what [`Engine::constant`] or
+/// [`Engine::from_table`] build for the new values — the same arithmetic, in the same order,
+/// so the same bits (`rebuild_engine_matches_the_constructors` checks it) — with a thrust
+/// table's vectors rewritten where they are, not reallocated.
+fn rebuild_engine(e: &mut Engine, isp_s: f64, propellant_kg: f64, burn_scale: f64) {
+    match &mut e.law {
         ThrustLaw::Constant { .. } => {
-            Engine::constant(isp_s, propellant_kg, e.burn_time_s * burn_scale)
+            *e = Engine::constant(isp_s, propellant_kg, e.burn_time_s * burn_scale);
         }
-        ThrustLaw::Table { time_s, thrust_n } => Engine::from_table(
-            isp_s,
-            propellant_kg,
-            time_s.iter().map(|t| t * burn_scale).collect(),
-            thrust_n,
-        ),
+        ThrustLaw::Table { time_s, thrust_n } => {
+            // `Engine::from_table(isp_s, propellant_kg, time_s × burn_scale, thrust_n)`.
+            for t in time_s.iter_mut() {
+                *t *= burn_scale;
+            }
+            let area: f64 = time_s
+                .windows(2)
+                .zip(thrust_n.windows(2))
+                .map(|(t, f)| 0.5 * (f[0] + f[1]) * (t[1] - t[0]))
+                .sum();
+            let scale = isp_s * G0_M_S2 * propellant_kg / area;
+            for f in thrust_n.iter_mut() {
+                *f *= scale;
+            }
+            e.burn_time_s = *time_s.last().unwrap_or(&0.0);
+            e.isp_s = isp_s;
+        }
     }
+}
+
+/// Copies `src`'s engine into `dst` (the same law), reusing a thrust table's vectors.
+fn copy_engine(dst: &mut Engine, src: &Engine) {
+    dst.isp_s = src.isp_s;
+    dst.burn_time_s = src.burn_time_s;
+    match (&mut dst.law, &src.law) {
+        (
+            ThrustLaw::Table { time_s, thrust_n },
+            ThrustLaw::Table {
+                time_s: t0,
+                thrust_n: f0,
+            },
+        ) => {
+            time_s.clone_from(t0);
+            thrust_n.clone_from(f0);
+        }
+        (d, s) => d.clone_from(s),
+    }
+}
+
+/// Copies every field of stage `src` a dispersion (or the guidance) can change into `dst`.
+fn copy_stage_dispersable(dst: &mut Stage, src: &Stage) {
+    copy_engine(&mut dst.engine, &src.engine);
+    dst.propellant_mass_kg = src.propellant_mass_kg;
+    dst.structural_mass_kg = src.structural_mass_kg;
+    dst.ignition_delay_s = src.ignition_delay_s;
+    dst.separation_delay_s = src.separation_delay_s;
+    dst.steering.pitch_bias_rad = src.steering.pitch_bias_rad;
+    dst.steering.azimuth_bias_rad = src.steering.azimuth_bias_rad;
+    dst.steering.time_shift_s = src.steering.time_shift_s;
+}
+
+/// Copies every field a [`Target`] can change, but the wind, from `src` into `dst`: two
+/// variants of one mission (the same vehicle and models), so `dst` becomes `src` field by
+/// field, reusing its storage.
+fn copy_dispersable_but_wind(dst: &mut Mission, src: &Mission) {
+    dst.elevation_rad = src.elevation_rad;
+    dst.azimuth_rad = src.azimuth_rad;
+    dst.departure = src.departure;
+    dst.drag.cd_scale = src.drag.cd_scale;
+    for (d, s) in dst.vehicle.stages.iter_mut().zip(&src.vehicle.stages) {
+        copy_stage_dispersable(d, s);
+    }
+}
+
+/// The wind of `src` into `dst` (copied only when they differ: a dispersed wind).
+fn copy_wind(dst: &mut Mission, src: &Mission) {
+    if dst.wind != src.wind {
+        dst.wind.clone_from(&src.wind);
+    }
+}
+
+/// Makes `dst`, a variant of `src`'s mission (a copy of the same nominal, changed only by
+/// dispersions and the guidance: [`perturb_into`], [`Mission::set_ignition_delay`]), equal to
+/// `src` field by field, reusing its storage.
+pub fn copy_variant(dst: &mut Mission, src: &Mission) {
+    copy_dispersable_but_wind(dst, src);
+    copy_wind(dst, src);
+}
+
+/// Makes `dst`'s stage `k` equal to `src`'s (variants of one mission, as for [`copy_variant`]).
+pub fn copy_variant_stage(dst: &mut Mission, src: &Mission, k: usize) {
+    copy_stage_dispersable(&mut dst.vehicle.stages[k], &src.vehicle.stages[k]);
 }
 
 /// The mission with every dispersion's value (`values[i]` for `disps[i]`, already nominal +
 /// offset) applied; an error names the value that left its valid range.
 pub fn apply(m: &Mission, disps: &[Dispersion], values: &[f64]) -> Result<Mission, String> {
-    let changes: Vec<(Target, f64)> = disps
-        .iter()
-        .map(|d| d.target)
-        .zip(values.iter().copied())
-        .collect();
-    perturbed(m, &changes)
+    let mut out = m.clone();
+    perturb_into(&mut out, m, changes_of(disps, values))?;
+    Ok(out)
+}
+
+/// The `(target, value)` pairs of dispersions `disps` drawn as `values`.
+pub fn changes_of<'a>(
+    disps: &'a [Dispersion],
+    values: &'a [f64],
+) -> impl Iterator<Item = (Target, f64)> + Clone + 'a {
+    disps.iter().map(|d| d.target).zip(values.iter().copied())
 }
 
 /// The mission with each `(target, value)` set (values in the target's unit, as
@@ -140,13 +226,24 @@ pub fn apply(m: &Mission, disps: &[Dispersion], values: &[f64]) -> Result<Missio
 /// `stage2_isp_s = 0 after dispersion: must be in [1, 1000]`.
 pub fn perturbed(m: &Mission, changes: &[(Target, f64)]) -> Result<Mission, String> {
     let mut out = m.clone();
-    let n = out.vehicle.stages.len();
-    let mut thrust_scale = vec![1.0; n];
-    let mut touched = vec![false; n];
+    perturb_into(&mut out, m, changes.iter().copied())?;
+    Ok(out)
+}
+
+/// [`perturbed`] written into `out`, a variant of `m` (a copy of it, e.g. the previous run's
+/// dispersed mission, changed only by dispersions and the guidance): `out` is first reset to
+/// `m` field by field ([`copy_variant`]), then each change is applied; nothing is allocated
+/// unless the mission has a wind dispersion (a dispersed wind is a new copy of `m`'s). On an
+/// error `out` is left part-way and must be reset before it is flown.
+pub fn perturb_into<I>(out: &mut Mission, m: &Mission, changes: I) -> Result<(), String>
+where
+    I: Iterator<Item = (Target, f64)> + Clone,
+{
+    copy_dispersable_but_wind(out, m);
     // Wind speed scale and direction bias, applied together.
-    let mut wind = (out.wind.speed_scale(), out.wind.direction_bias_rad());
+    let mut wind = (m.wind.speed_scale(), m.wind.direction_bias_rad());
     let mut wind_touched = false;
-    for &(target, v) in changes {
+    for (target, v) in changes.clone() {
         let rule = rule_of(target);
         if !rule.holds(v) {
             return Err(format!(
@@ -162,20 +259,16 @@ pub fn perturbed(m: &Mission, changes: &[(Target, f64)]) -> Result<Mission, Stri
             Target::HoldTime => out.departure = Departure::Hold { time_s: v },
             Target::RailLength => out.departure = Departure::Rail { length_m: v },
             Target::InitialSpeed => out.departure = Departure::Speed { speed_m_s: v },
-            Target::ThrustScale(k) => {
-                thrust_scale[k] = v;
-                touched[k] = true;
-            }
-            Target::Isp(k) => {
-                st[k].engine.isp_s = v;
-                touched[k] = true;
-            }
-            Target::PropellantMass(k) => {
-                st[k].propellant_mass_kg = v;
-                touched[k] = true;
-            }
+            // Applied with the engine's rebuild below.
+            Target::ThrustScale(_) => {}
+            Target::Isp(k) => st[k].engine.isp_s = v,
+            Target::PropellantMass(k) => st[k].propellant_mass_kg = v,
             Target::StructuralMass(k) => {
-                crate::mission::areal_mass_ok(&target.column(), v, st[k].reference_area_m2)?;
+                let area = st[k].reference_area_m2;
+                if !crate::mission::areal_mass_holds(v, area) {
+                    // The column is named (allocated) for the message only.
+                    crate::mission::areal_mass_ok(&target.column(), v, area)?;
+                }
                 st[k].structural_mass_kg = v;
             }
             Target::IgnitionDelay(k) => st[k].ignition_delay_s = v,
@@ -195,18 +288,77 @@ pub fn perturbed(m: &Mission, changes: &[(Target, f64)]) -> Result<Mission, Stri
         }
     }
     if wind_touched {
-        out.wind = out.wind.dispersed(wind.0, wind.1);
+        out.wind = m.wind.dispersed(wind.0, wind.1);
+    } else {
+        copy_wind(out, m);
     }
-    for k in 0..n {
-        if touched[k] {
+    // Each stage whose Isp, propellant or thrust scale is dispersed gets its engine rebuilt
+    // (bottom first; the last thrust scale given for a stage counts).
+    for k in 0..out.vehicle.stages.len() {
+        let mut touched = false;
+        let mut thrust_scale = 1.0;
+        for (target, v) in changes.clone() {
+            match target {
+                Target::ThrustScale(j) if j == k => {
+                    thrust_scale = v;
+                    touched = true;
+                }
+                Target::Isp(j) | Target::PropellantMass(j) if j == k => touched = true,
+                _ => {}
+            }
+        }
+        if touched {
             let s = &mut out.vehicle.stages[k];
-            s.engine = rebuild_engine(
-                &s.engine,
-                s.engine.isp_s,
-                s.propellant_mass_kg,
-                1.0 / thrust_scale[k],
-            );
+            let (isp, prop) = (s.engine.isp_s, s.propellant_mass_kg);
+            rebuild_engine(&mut s.engine, isp, prop, 1.0 / thrust_scale);
         }
     }
-    Ok(out)
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The in-place rebuild gives the engine the constructors build (the original
+    /// clone-and-construct path), bit for bit, for a constant thrust and for a table.
+    #[test]
+    fn rebuild_engine_matches_the_constructors() {
+        let bits = |e: &Engine| {
+            let law = match &e.law {
+                ThrustLaw::Constant { thrust_n } => vec![thrust_n.to_bits()],
+                ThrustLaw::Table { time_s, thrust_n } => {
+                    time_s.iter().chain(thrust_n).map(|x| x.to_bits()).collect()
+                }
+            };
+            (e.isp_s.to_bits(), e.burn_time_s.to_bits(), law)
+        };
+        let shape = [0.4, 1.0, 1.0, 0.2, 0.0];
+        let times = vec![0.0, 0.2, 13.0, 15.5, 16.5];
+        for nominal in [
+            Engine::constant(261.0, 677.0, 12.66),
+            Engine::from_table(265.0, 668.0, times.clone(), &shape),
+        ] {
+            for (isp, prop, scale) in [(263.1, 671.3, 1.0 / 1.021), (259.0, 690.0, 1.0)] {
+                let expected = match &nominal.law {
+                    ThrustLaw::Constant { .. } => {
+                        Engine::constant(isp, prop, nominal.burn_time_s * scale)
+                    }
+                    ThrustLaw::Table { time_s, thrust_n } => Engine::from_table(
+                        isp,
+                        prop,
+                        time_s.iter().map(|t| t * scale).collect(),
+                        thrust_n,
+                    ),
+                };
+                let mut e = nominal.clone();
+                e.isp_s = isp;
+                rebuild_engine(&mut e, isp, prop, scale);
+                assert_eq!(bits(&e), bits(&expected));
+                // And copying the nominal back restores it.
+                copy_engine(&mut e, &nominal);
+                assert_eq!(bits(&e), bits(&nominal));
+            }
+        }
+    }
 }

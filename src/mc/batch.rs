@@ -14,7 +14,9 @@
 
 use crate::dispersion::Dispersion;
 use crate::error::{DispersionError, Error, ErrorKind, Result};
-use crate::mc::apply::{apply, nominal};
+use crate::mc::apply::{
+    apply, changes_of, copy_variant, copy_variant_stage, nominal, perturb_into,
+};
 use crate::mc::stats::binomial::{OrbitProbability, DEFAULT_CONFIDENCE};
 use crate::mc::stats::ellipse::{impact_ellipse, ImpactEllipse, Impacts, MAX_IMPACT_OBJECTS};
 use crate::mc::stats::order::{distribution_sorted, extreme_runs, Distribution};
@@ -22,13 +24,14 @@ use crate::mc::stats::sensitivity::{ranks, sensitivity_ranked, ResultSensitivity
 use crate::mc::stats::sobol::ResultSobol;
 use crate::mc::stats::{finite_sorted, study, summarize_sorted, wilson_interval, Summary, Z_95};
 use crate::mission::Mission;
-use crate::sim::{FlyOptions, Simulation, Until};
+use crate::sim::{FlightBuffers, FlyOptions, Simulation, Until};
 use crate::tune::WarmStart;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 /// Default seed of `vsb montecarlo` (printed with every result): the SS-520-5 launch date,
 /// 2018-02-03.
@@ -154,11 +157,25 @@ pub fn draw_inputs(
     seed: u64,
     index: u64,
 ) -> std::result::Result<Vec<f64>, String> {
+    let mut out = Vec::with_capacity(disps.len());
+    draw_into(m, disps, seed, index, &mut out)?;
+    Ok(out)
+}
+
+/// [`draw_inputs`] appended to `out` (no other allocation); on a failed draw, `out` holds the
+/// values drawn before it.
+fn draw_into(
+    m: &Mission,
+    disps: &[Dispersion],
+    seed: u64,
+    index: u64,
+    out: &mut Vec<f64>,
+) -> std::result::Result<(), String> {
     let mut rng = rng_for(seed, index);
-    disps
-        .iter()
-        .map(|d| d.dist.sample(&mut rng).map(|x| nominal(m, d.target) + x))
-        .collect()
+    for d in disps {
+        out.push(nominal(m, d.target) + d.dist.sample(&mut rng)?);
+    }
+    Ok(())
 }
 
 /// The mission of run `index`, dispersed; on failure, the values drawn so far (none if the
@@ -213,19 +230,9 @@ pub fn guided_mission_from(
     dm: Mission,
     warm: Option<&WarmStart>,
 ) -> Result<(Mission, f64)> {
-    let last = dm.vehicle.stages.len() - 1;
-    let model = guidance_model(m, &dm);
-    let solved = match warm {
-        Some(w) => crate::tune::solve_ignition_delay_warm(&model, w)?.ignition_delay_s,
-        None => {
-            crate::tune::solve_ignition_delay(&model, &crate::tune::Rule::FlightPathAngle)?
-                .ignition_delay_s
-        }
-    };
-    let sequencer_error =
-        dm.vehicle.stages[last].ignition_delay_s - m.vehicle.stages[last].ignition_delay_s;
-    let flown = dm.with_ignition_delay(last, (solved + sequencer_error).max(0.0))?;
-    Ok((flown, solved))
+    let mut s = RunScratch::flying(Simulation::new(dm));
+    let solved = s.guide(m, warm)?;
+    Ok((s.sim.mission, solved))
 }
 
 /// Flies run `index` of `m` to its last burnout; `guided` re-solves the last stage's
@@ -235,23 +242,10 @@ pub fn run_one(m: &Mission, seed: u64, index: u64, guided: bool) -> RunRecord {
 }
 
 /// [`run_one`] with impacts as `o` asks. The burnout state does not depend on `o`: the
-/// flight is the same up to its last burnout whatever it flies after.
+/// flight is the same up to its last burnout whatever it flies after. A batch gives the same
+/// record: it flies the same path ([`RunScratch::run`]), reusing one scratch per worker.
 pub fn run_one_with(m: &Mission, seed: u64, index: u64, guided: bool, o: &RunOptions) -> RunRecord {
-    let (inputs, dm) = match dispersed_mission(m, seed, index) {
-        Ok(x) => x,
-        Err((inputs, e)) => {
-            return RunRecord {
-                index,
-                inputs,
-                result: Err(RunFailure::from(&e)),
-            }
-        }
-    };
-    RunRecord {
-        index,
-        inputs,
-        result: fly_dispersed(m, dm, guided, o),
-    }
+    RunScratch::new(m).run(m, seed, index, guided, o)
 }
 
 /// Flies one dispersed mission `dm` of `m` and reads its outputs.
@@ -261,57 +255,193 @@ pub fn fly_dispersed(
     guided: bool,
     o: &RunOptions,
 ) -> std::result::Result<RunOutput, RunFailure> {
-    let opts = FlyOptions {
-        until: if o.impacts && o.fly_to_impact {
-            Until::Impact
-        } else {
-            Until::Burnout
-        },
-        spent_stages: o.impacts,
-        ..FlyOptions::default()
-    };
-    let run = || -> Result<(Simulation, crate::sim::Flight, Option<f64>)> {
-        let (flown, delay) = if guided {
-            let (flown, solved) = match o.warm_start {
-                Some(w) => guided_mission_from(m, dm, w.as_ref())?,
-                None => guided_mission(m, dm)?,
-            };
-            (flown, Some(solved))
-        } else {
-            (dm, None)
-        };
-        let sim = Simulation::new(flown);
-        let f = sim.fly(&opts)?;
-        Ok((sim, f, delay))
-    };
-    let (sim, f, delay) = run().map_err(|e| RunFailure::from(&e))?;
-    let mut impacts = Impacts::default();
-    if o.impacts {
-        let mut payload = f.impact;
-        if payload.is_none() && !o.fly_to_impact && f.elements.perigee_altitude_m() < 0.0 {
-            // An orbital mission's run that came out ballistic: fly it on to its impact. A
-            // failure of that second flight leaves the impact out, not the run.
-            let again = FlyOptions {
-                until: Until::Impact,
-                ..FlyOptions::default()
-            };
-            payload = sim.fly(&again).ok().and_then(|g| g.impact);
-        }
-        impacts.0[0] = payload.map(|g| (g.latitude_rad, g.longitude_rad));
-        for s in &f.spent_stages {
-            if let (Some(g), Some(slot)) = (s.impact(), impacts.0.get_mut(s.stage)) {
-                *slot = Some((g.latitude_rad, g.longitude_rad));
-            }
+    RunScratch::flying(Simulation::new(dm)).fly(m, guided, o)
+}
+
+/// What a Monte Carlo worker reuses from one run to the next: the dispersed mission, reset
+/// field by field from the nominal before each run's dispersions are written into it
+/// ([`perturb_into`]) and rebuilt in place ([`Simulation::rebuild`]); a guided run's guidance
+/// model and its trial flights; and the flight's lists ([`FlightBuffers`]). After the first
+/// run a plain run allocates only its record's inputs (unless the mission disperses its wind,
+/// which is copied); a failed run also builds its message.
+pub struct RunScratch {
+    /// The dispersed mission being flown.
+    sim: Simulation,
+    /// A guided run's guidance model: the dispersed mission with `m`'s last stage.
+    model: Option<Simulation>,
+    /// The flights' lists.
+    flight: FlightBuffers,
+}
+
+impl RunScratch {
+    /// A scratch for runs of `m`.
+    pub fn new(m: &Mission) -> RunScratch {
+        RunScratch::flying(Simulation::new(m.clone()))
+    }
+
+    /// A scratch whose dispersed mission is `sim`'s.
+    fn flying(sim: Simulation) -> RunScratch {
+        RunScratch {
+            sim,
+            model: None,
+            flight: FlightBuffers::new(),
         }
     }
-    Ok(RunOutput {
-        perigee_altitude_km: f.elements.perigee_altitude_m() / 1e3,
-        apogee_altitude_km: f.elements.apogee_altitude_m() / 1e3,
-        burnout_speed_inertial_m_s: f.burnout.v_inertial.norm(),
-        burnout_flight_path_angle_deg: f.burnout.flight_path_angle_rad().to_degrees(),
-        solved_ignition_delay_s: delay,
-        impacts,
-    })
+
+    /// Run `index` of `m` under `seed` ([`run_one_with`]); this scratch must have been made
+    /// for `m` ([`RunScratch::new`]).
+    pub fn run(
+        &mut self,
+        m: &Mission,
+        seed: u64,
+        index: u64,
+        guided: bool,
+        o: &RunOptions,
+    ) -> RunRecord {
+        // The record's one allocation.
+        let mut inputs = Vec::with_capacity(m.dispersions.len());
+        if let Err(e) = draw_into(m, &m.dispersions, seed, index, &mut inputs) {
+            return RunRecord {
+                index,
+                inputs: Vec::new(),
+                result: Err(RunFailure::from(&DispersionError::Draw(e))),
+            };
+        }
+        let changes = changes_of(&m.dispersions, &inputs);
+        if let Err(e) = perturb_into(&mut self.sim.mission, m, changes) {
+            let result = Err(RunFailure::from(&DispersionError::OutOfRange(e)));
+            return RunRecord {
+                index,
+                inputs,
+                result,
+            };
+        }
+        let result = self.fly(m, guided, o);
+        RunRecord {
+            index,
+            inputs,
+            result,
+        }
+    }
+
+    /// Flies the dispersed mission in `self.sim.mission` (guided: its last stage's ignition
+    /// delay solved first) and reads its outputs.
+    fn fly(
+        &mut self,
+        m: &Mission,
+        guided: bool,
+        o: &RunOptions,
+    ) -> std::result::Result<RunOutput, RunFailure> {
+        let opts = FlyOptions {
+            until: if o.impacts && o.fly_to_impact {
+                Until::Impact
+            } else {
+                Until::Burnout
+            },
+            spent_stages: o.impacts,
+            ..FlyOptions::default()
+        };
+        let fail = |e: Error| RunFailure::from(&e);
+        let delay = if guided {
+            let solved = match o.warm_start {
+                Some(w) => self.guide(m, w.as_ref()),
+                None => self.guide(m, nominal_warm_start(m).as_ref()),
+            };
+            Some(solved.map_err(fail)?)
+        } else {
+            self.sim.rebuild();
+            None
+        };
+        let f = self.sim.fly_into(&opts, &mut self.flight).map_err(fail)?;
+        let mut impacts = Impacts::default();
+        if o.impacts {
+            for s in self.flight.spent_stages() {
+                if let (Some(g), Some(slot)) = (s.impact(), impacts.0.get_mut(s.stage)) {
+                    *slot = Some((g.latitude_rad, g.longitude_rad));
+                }
+            }
+            let mut payload = f.impact;
+            if payload.is_none() && !o.fly_to_impact && f.elements.perigee_altitude_m() < 0.0 {
+                // An orbital mission's run that came out ballistic: fly it on to its impact. A
+                // failure of that second flight leaves the impact out, not the run.
+                let again = FlyOptions {
+                    until: Until::Impact,
+                    ..FlyOptions::default()
+                };
+                payload = self
+                    .sim
+                    .fly_into(&again, &mut self.flight)
+                    .ok()
+                    .and_then(|g| g.impact);
+            }
+            impacts.0[0] = payload.map(|g| (g.latitude_rad, g.longitude_rad));
+        }
+        Ok(RunOutput {
+            perigee_altitude_km: f.elements.perigee_altitude_m() / 1e3,
+            apogee_altitude_km: f.elements.apogee_altitude_m() / 1e3,
+            burnout_speed_inertial_m_s: f.burnout.v_inertial.norm(),
+            burnout_flight_path_angle_deg: f.burnout.flight_path_angle_rad().to_degrees(),
+            solved_ignition_delay_s: delay,
+            impacts,
+            // `f` is a copy: the lists stay in the buffers.
+        })
+    }
+
+    /// The guidance of a guided run ([`guided_mission`]) on the dispersed mission in
+    /// `self.sim.mission`: solves the φ = 0 delay on its guidance model ([`guidance_model`],
+    /// built in place) from `warm`, sets the flown delay (the solution plus the sequencer's
+    /// dispersion) and rebuilds the simulation; returns the solved delay.
+    fn guide(&mut self, m: &Mission, warm: Option<&WarmStart>) -> Result<f64> {
+        let dm = &self.sim.mission;
+        let last = dm.vehicle.stages.len() - 1;
+        let model = self
+            .model
+            .get_or_insert_with(|| Simulation::new(dm.clone()));
+        copy_variant(&mut model.mission, dm);
+        copy_variant_stage(&mut model.mission, m, last);
+        model.rebuild();
+        let solved = match warm {
+            Some(w) => {
+                crate::tune::solve_ignition_delay_warm_in(model, w, &mut self.flight)?
+                    .ignition_delay_s
+            }
+            None => {
+                crate::tune::solve_ignition_delay(
+                    &model.mission,
+                    &crate::tune::Rule::FlightPathAngle,
+                )?
+                .ignition_delay_s
+            }
+        };
+        let dm = &mut self.sim.mission;
+        let sequencer_error =
+            dm.vehicle.stages[last].ignition_delay_s - m.vehicle.stages[last].ignition_delay_s;
+        dm.set_ignition_delay(last, (solved + sequencer_error).max(0.0))?;
+        self.sim.rebuild();
+        Ok(solved)
+    }
+}
+
+/// One [`RunScratch`] per worker thread of a batch's pool, made on a worker's first run.
+struct Scratches<'m> {
+    mission: &'m Mission,
+    slots: Vec<Mutex<Option<RunScratch>>>,
+}
+
+impl<'m> Scratches<'m> {
+    fn new(mission: &'m Mission, threads: usize) -> Self {
+        Scratches {
+            mission,
+            slots: (0..threads.max(1)).map(|_| Mutex::new(None)).collect(),
+        }
+    }
+
+    /// Calls `f` with the scratch of the current worker (its own slot: never contended).
+    fn with<R>(&self, f: impl FnOnce(&mut RunScratch) -> R) -> R {
+        let i = rayon::current_thread_index().unwrap_or(0) % self.slots.len();
+        let mut slot = self.slots[i].lock().unwrap_or_else(PoisonError::into_inner);
+        f(slot.get_or_insert_with(|| RunScratch::new(self.mission)))
+    }
 }
 
 /// Batch settings.
@@ -369,6 +499,8 @@ pub fn run_stream_with(
     sink: &mut (dyn FnMut(RunRecord) -> Result<()> + Send),
 ) -> Result<()> {
     let o = &o.guided_for(m, b.guided);
+    let pool = pool(b.threads)?;
+    let scratches = Scratches::new(m, pool.current_num_threads());
     let fly = |chunk: std::ops::Range<u64>| -> Vec<Option<RunRecord>> {
         chunk
             .into_par_iter()
@@ -376,13 +508,13 @@ pub fn run_stream_with(
                 if cancel.load(Ordering::Relaxed) {
                     return None;
                 }
-                let r = run_one_with(m, b.seed, i, b.guided, o);
+                let r = scratches.with(|s| s.run(m, b.seed, i, b.guided, o));
                 progress();
                 Some(r)
             })
             .collect()
     };
-    pool(b.threads)?.install(|| {
+    pool.install(|| {
         let mut done: Vec<Option<RunRecord>> = Vec::new();
         let mut start = runs.start;
         loop {
