@@ -1,18 +1,17 @@
-//! Heap allocations per Monte Carlo run, counted by a counting global allocator: the first
-//! `N` runs of the dispersed VSB-30-3 (`vsb::mc::batch::run_one_with`, plain and guided as a batch flies them) flown one
-//! after the other on this thread. Usage: `cargo run --release --example allocs [N]`.
+//! Heap allocations per Monte Carlo run, counted by a counting global allocator, on the path a
+//! batch worker flies: one `vsb::mc::batch::RunScratch` reused for runs `W..W+N` of the
+//! dispersed VSB-30-3 after `W` warm-up runs (steady state), plain and guided; and, for
+//! reference, `run_one` (a fresh scratch per run: what a replayed `--run I` does). Usage:
+//! `cargo run --release --example allocs [N [W]]` (defaults 200 and 20).
 //!
-//! Prints allocations (and bytes) per run, split into the dispersed mission (draw + apply), the
-//! simulation's construction, and the flight, plus the whole `run_one` (which also builds the
-//! output record).
+//! A run's record holds its dispersed inputs (`RunRecord::inputs`, one `Vec<f64>`): that is
+//! the one allocation a plain run needs.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
-use vsb::mc::batch::{dispersed_mission, run_one_with, RunOptions, DEFAULT_SEED};
-use vsb::sim::{FlyOptions, Simulation, Until};
+use vsb::mc::batch::{run_one_with, RunOptions, RunScratch, DEFAULT_SEED};
 use vsb::Mission;
-
 struct Counting;
 static ALLOCS: AtomicU64 = AtomicU64::new(0);
 static BYTES: AtomicU64 = AtomicU64::new(0);
@@ -53,53 +52,43 @@ fn counted<T>(f: impl FnOnce() -> T) -> (T, u64, u64) {
 }
 
 fn main() {
-    let n: u64 = std::env::args()
-        .nth(1)
-        .map_or(100, |s| s.parse().expect("a count"));
+    let mut args = std::env::args()
+        .skip(1)
+        .map(|s| s.parse::<u64>().expect("a count"));
+    let n = args.next().unwrap_or(200);
+    let warm = args.next().unwrap_or(20);
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/vsb30-3.toml");
     let mission = Mission::load(&path).expect("mission");
-    let opts = FlyOptions {
-        until: Until::Burnout,
-        ..FlyOptions::default()
-    };
-    let (mut dm_a, mut sim_a, mut fly_a) = (0, 0, 0);
-    let (mut dm_b, mut sim_b, mut fly_b) = (0, 0, 0);
-    for i in 0..n {
-        let (dm, a, b) = counted(|| dispersed_mission(&mission, DEFAULT_SEED, i));
-        dm_a += a;
-        dm_b += b;
-        let Ok((inputs, dm)) = dm else { continue };
-        let (sim, a, b) = counted(|| Simulation::new(dm));
-        sim_a += a;
-        sim_b += b;
-        let (f, a, b) = counted(|| sim.fly(&opts));
-        fly_a += a;
-        fly_b += b;
-        drop((inputs, f));
-    }
     let per = |a: u64, b: u64| {
         format!(
-            "{:6.1} allocations {:8.0} bytes",
+            "{:7.2} allocations {:8.0} bytes",
             a as f64 / n as f64,
             b as f64 / n as f64
         )
     };
-    println!("per run over {n} runs:");
-    println!("  dispersed mission   {}", per(dm_a, dm_b));
-    println!("  Simulation::new     {}", per(sim_a, sim_b));
-    println!("  fly to burnout      {}", per(fly_a, fly_b));
+    println!("per run over {n} runs (after {warm} warm-up runs for the reused scratch):");
     for guided in [false, true] {
         // As a batch flies them: a guided batch solves the nominal warm start once, first.
         let o = RunOptions::default().guided_for(&mission, guided);
+        let mut scratch = RunScratch::new(&mission);
+        for i in 0..warm {
+            std::hint::black_box(scratch.run(&mission, DEFAULT_SEED, i, guided, &o));
+        }
+        let (failed, a, b) = counted(|| {
+            (warm..warm + n)
+                .filter(|&i| {
+                    let r = scratch.run(&mission, DEFAULT_SEED, i, guided, &o);
+                    std::hint::black_box(r).result.is_err()
+                })
+                .count()
+        });
+        let what = if guided { "guided" } else { "plain " };
+        println!("  {what} RunScratch::run  {}  ({failed} failed)", per(a, b));
         let ((), a, b) = counted(|| {
-            for i in 0..n {
+            for i in warm..warm + n {
                 std::hint::black_box(run_one_with(&mission, DEFAULT_SEED, i, guided, &o));
             }
         });
-        println!(
-            "  run_one{}  {}",
-            if guided { ", guided" } else { "         " },
-            per(a, b)
-        );
+        println!("  {what} run_one          {}", per(a, b));
     }
 }

@@ -1,11 +1,12 @@
 //! The workload `scripts/profile.sh` measures under callgrind: VSB-30-3 flown `K` times from
 //! launch to last burnout (`ascent K`), or the first `N` runs of its Monte Carlo, flown one
-//! after the other on this thread (`mc N`). Prints the right-hand-side evaluations it took, so
-//! instructions per RHS = (instructions(K) − instructions(0)) / evaluations(K).
+//! after the other on this thread as a batch worker flies them (`mc N`). Prints the
+//! right-hand-side evaluations it took, so instructions per RHS = (instructions(K) − instructions(0)) / evaluations(K).
 
 use std::path::Path;
-use vsb::mc::batch::{dispersed_mission, DEFAULT_SEED};
-use vsb::sim::{FlyOptions, Simulation, Until};
+use vsb::mc::apply::{changes_of, perturb_into};
+use vsb::mc::batch::{draw_inputs, DEFAULT_SEED};
+use vsb::sim::{FlightBuffers, FlyOptions, Simulation, Until};
 use vsb::Mission;
 
 fn main() {
@@ -32,10 +33,19 @@ fn main() {
             }
         }
         "mc" => {
+            // As a batch worker flies plain runs (`vsb::mc::batch::RunScratch::run`): each
+            // run's draws written into one reused dispersed mission, rebuilt in place and
+            // flown into reused buffers.
+            let mut sim = Simulation::new(mission.clone());
+            let mut buf = FlightBuffers::new();
+            let disps = mission.dispersions();
             for i in 0..n {
-                // As `vsb::mc::batch::run_one` does for a plain (unguided) run.
-                if let Ok((_, dm)) = dispersed_mission(&mission, DEFAULT_SEED, i) {
-                    if let Ok(f) = Simulation::new(dm).fly(&opts) {
+                let Ok(inputs) = draw_inputs(&mission, disps, DEFAULT_SEED, i) else {
+                    continue;
+                };
+                if perturb_into(&mut sim.mission, &mission, changes_of(disps, &inputs)).is_ok() {
+                    sim.rebuild();
+                    if let Ok(f) = sim.fly_into(&opts, &mut buf) {
                         rhs += f.stats.rhs_evaluations;
                     }
                 }
