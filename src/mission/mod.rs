@@ -385,4 +385,15 @@ impl Mission {
             AtmosphereKind::Vacuum => AtmosphereModel::Vacuum,
         }
     }
+
+    /// Whether `model` is what [`Mission::atmosphere_model`] builds for this mission (the
+    /// models take no parameters: the kind decides), so a simulation rebuilt in place keeps it.
+    pub fn atmosphere_model_is(&self, model: &AtmosphereModel) -> bool {
+        matches!(
+            (self.atmosphere, model),
+            (AtmosphereKind::Thesis, AtmosphereModel::Thesis(_))
+                | (AtmosphereKind::Ussa76, AtmosphereModel::Ussa76(_))
+                | (AtmosphereKind::Vacuum, AtmosphereModel::Vacuum)
+        )
+    }
 }

@@ -625,6 +625,12 @@ impl<'s, 'b, F: Form> Run<'s, 'b, F> {
     /// Takes the attitude of every inertial hold that starts at `ev`.
     fn capture_holds(&mut self, ev: SequenceEvent, s: &Snapshot) {
         let sim = self.sim;
+        let holds_from = |st: &crate::vehicle::Stage| matches!(&st.steering.law, Law::InertialHold { from, .. } if *from == ev);
+        // Most events start no hold: return before the loop, so that the frame's axes below
+        // (pure, hence hoistable out of the loop by the optimiser) are not computed for them.
+        if !sim.mission.vehicle.stages.iter().any(holds_from) {
+            return;
+        }
         for (k, st) in sim.mission.vehicle.stages.iter().enumerate() {
             let p = &st.steering;
             let Law::InertialHold { from, attitude } = &p.law else {

@@ -352,6 +352,18 @@ impl FlightBuffers {
         Self::default()
     }
 
+    /// Buffers with room for the per-stage lists of an `n`-stage vehicle (what one flight
+    /// of it needs up front; the event list is reserved by the flight itself).
+    pub(super) fn for_stages(n: usize) -> Self {
+        FlightBuffers {
+            ignition: Vec::with_capacity(n),
+            held: Vec::with_capacity(n),
+            kick_pitch0: Vec::with_capacity(n),
+            separations: Vec::with_capacity(n),
+            ..Self::default()
+        }
+    }
+
     /// The spent stages of the last flight flown into these buffers (empty unless
     /// [`super::FlyOptions::spent_stages`]).
     pub fn spent_stages(&self) -> &[SpentStage] {

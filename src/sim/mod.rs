@@ -172,7 +172,9 @@ impl Simulation {
     pub fn rebuild(&mut self) {
         let m = &self.mission;
         let models = &mut self.models;
-        models.atmosphere = m.atmosphere_model();
+        if !m.atmosphere_model_is(&models.atmosphere) {
+            models.atmosphere = m.atmosphere_model();
+        }
         models.gravity = m.gravity;
         models.drag.cd_scale = m.drag.cd_scale;
         if models.drag != m.drag {
@@ -196,7 +198,7 @@ impl Simulation {
 
     /// Flies the mission.
     pub fn fly(&self, opts: &FlyOptions) -> Result<Flight> {
-        let mut buf = FlightBuffers::new();
+        let mut buf = FlightBuffers::for_stages(self.mission.vehicle.stages.len());
         let core = self.fly_into(opts, &mut buf)?;
         Ok(buf.into_flight(core))
     }

@@ -65,7 +65,10 @@ impl<'b> Recorder<'b> {
             apsides,
         } = lists;
         ev.clear();
-        ev.reserve(events);
+        if ev.capacity() < events {
+            // Empty: a fresh vector is the cheaper way to the room.
+            *ev = Vec::with_capacity(events);
+        }
         samples.clear();
         if sample_dt_s.is_some() {
             samples.reserve(rows);
