@@ -298,6 +298,11 @@ impl RunScratch {
         guided: bool,
         o: &RunOptions,
     ) -> RunRecord {
+        debug_assert_eq!(
+            self.sim.mission.vehicle.stages.len(),
+            m.vehicle.stages.len(),
+            "a RunScratch flies variants of the mission it was made for"
+        );
         // The record's one allocation.
         let mut inputs = Vec::with_capacity(m.dispersions.len());
         if let Err(e) = draw_into(m, &m.dispersions, seed, index, &mut inputs) {

@@ -362,3 +362,110 @@ fn marks_into(mission: &Mission, ignition_times_s: &[f64], marks: &mut Vec<(f64,
     // few dozen marks of a flight).
     marks.sort_by(|a, b| a.0.total_cmp(&b.0));
 }
+
+#[cfg(test)]
+mod rebuild_tests {
+    use super::*;
+    use crate::dispersion::Target;
+
+    fn load(name: &str) -> Mission {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name);
+        Mission::load(&p).unwrap()
+    }
+
+    /// Missions with attitude tables (rows inside and outside their windows), pitch kicks,
+    /// thrust tables, a wind table and every departure.
+    const MISSIONS: [&str; 5] = [
+        "vsb30-3.toml",
+        "vsb30-3-pitch.toml",
+        "vsb30-wind.toml",
+        "flights/v02-texus42.toml",
+        "flights/v08-maser11.toml",
+    ];
+
+    /// The steering marks computed in place are `Steering::breakpoints_s`'s (the vector it
+    /// returns), kept inside the stage's window for a table, as the timeline needs them.
+    #[test]
+    fn steering_marks_are_the_breakpoints() {
+        for name in MISSIONS {
+            let sim = Simulation::new(load(name));
+            let veh = &sim.mission.vehicle;
+            let seq = veh.timeline();
+            let at = |e: SequenceEvent| seq.iter().find(|x| x.1 == e).map(|x| x.0);
+            let n = veh.stages.len();
+            for (k, st) in veh.stages.iter().enumerate() {
+                let bp = st.steering.breakpoints_s(sim.ignition_times_s[k]);
+                let ours: Vec<f64> = sim
+                    .marks
+                    .iter()
+                    .filter(|(_, m)| {
+                        matches!(m, Mark::TableRow(j) | Mark::KickStart(j) | Mark::KickEnd(j) if *j == k)
+                    })
+                    .map(|m| m.0)
+                    .collect();
+                let expected: Vec<f64> = match st.steering.law {
+                    Law::Table { .. } => {
+                        let a = if k == 0 {
+                            0.0
+                        } else {
+                            at(SequenceEvent::Separation(k - 1)).unwrap()
+                        };
+                        let b = at(if k + 1 < n {
+                            SequenceEvent::Separation(k)
+                        } else {
+                            SequenceEvent::PayloadSeparation
+                        })
+                        .unwrap();
+                        bp.into_iter()
+                            .filter(|&t| t > a && t < b && t > 0.0)
+                            .collect()
+                    }
+                    _ => bp,
+                };
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&ours), bits(&expected), "{name} stage {}", k + 1);
+            }
+        }
+    }
+
+    /// A simulation rebuilt in place after its mission changed is the one `Simulation::new`
+    /// builds for the changed mission (every field, `{:?}`), and back again.
+    #[test]
+    fn rebuild_is_new() {
+        for name in MISSIONS {
+            let m = load(name);
+            let changes: Vec<(Target, f64)> = m
+                .dispersions
+                .iter()
+                .map(|d| {
+                    let x = crate::mc::apply::nominal(&m, d.target);
+                    // A value a dispersion could give: 1 % off (0.5° for angles, 0.1 s).
+                    let dx = match d.target {
+                        Target::IgnitionDelay(_) | Target::SeparationDelay(_) => 0.1,
+                        _ if x == 0.0 => 0.5,
+                        _ => 0.01 * x,
+                    };
+                    (d.target, x + dx)
+                })
+                .collect();
+            let dm = crate::mc::apply::perturbed(&m, &changes).unwrap();
+            let mut sim = Simulation::new(m.clone());
+            sim.mission = dm.clone();
+            sim.rebuild();
+            assert_eq!(
+                format!("{sim:?}"),
+                format!("{:?}", Simulation::new(dm)),
+                "{name}"
+            );
+            sim.mission = m.clone();
+            sim.rebuild();
+            assert_eq!(
+                format!("{sim:?}"),
+                format!("{:?}", Simulation::new(m)),
+                "{name}"
+            );
+        }
+    }
+}

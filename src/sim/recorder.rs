@@ -96,7 +96,7 @@ impl<'b> Recorder<'b> {
                 .push(sample(models, ph, &s, Some(kind.to_string())));
         }
         self.events.push(FlightEvent {
-            // Named when a `Flight` is built (`FlightBuffers::take_flight`).
+            // Named when a `Flight` is built (`FlightBuffers::into_flight`).
             name: String::new(),
             kind,
             state: s,
