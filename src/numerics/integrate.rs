@@ -76,7 +76,53 @@ pub enum Direction {
     Either,
 }
 
-/// An event: a scalar function `g(t, y)` whose zero crossing in `direction` stops integration.
+/// Most event slots one integration may watch.
+pub const MAX_EVENTS: usize = 8;
+
+/// The event functions an integration watches: slots `0..count()`, each a scalar function
+/// `g_i(t, y)` whose zero crossing in `direction(i)` stops integration.
+///
+/// A static interface, so that the integrator's calls inline: after each accepted step it
+/// asks for all slots at once ([`Events::eval_all`], where slots that share work — a Mach
+/// number, a snapshot — compute it once), and the root finder asks for the crossing slot alone
+/// ([`Events::eval`]). Both must give the same bits for a slot at the same `(t, y)`: the
+/// functions are pure. A slot that is switched off may read a constant (never a crossing).
+///
+/// Implemented by a slice of [`Event`] closures and by `()` (no events).
+pub trait Events<const N: usize> {
+    /// Number of slots, at most [`MAX_EVENTS`].
+    fn count(&self) -> usize;
+    /// The crossings of slot `i` that count.
+    fn direction(&self, i: usize) -> Direction;
+    /// Slot `i`'s value at `(t, y)`.
+    fn eval(&self, i: usize, t: f64, y: &SVector<f64, N>) -> f64;
+    /// Every slot's value at `(t, y)` into `g[..count()]`; the same bits as [`Events::eval`].
+    fn eval_all(&self, t: f64, y: &SVector<f64, N>, g: &mut [f64; MAX_EVENTS]) {
+        for (i, gi) in g.iter_mut().enumerate().take(self.count()) {
+            *gi = self.eval(i, t, y);
+        }
+    }
+}
+
+/// No events.
+impl<const N: usize> Events<N> for () {
+    #[inline]
+    fn count(&self) -> usize {
+        0
+    }
+    fn direction(&self, _i: usize) -> Direction {
+        Direction::Either
+    }
+    fn eval(&self, _i: usize, _t: f64, _y: &SVector<f64, N>) -> f64 {
+        unreachable!("no event slots")
+    }
+    #[inline]
+    fn eval_all(&self, _t: f64, _y: &SVector<f64, N>, _g: &mut [f64; MAX_EVENTS]) {}
+}
+
+/// An event as a closure: a scalar function `g(t, y)` whose zero crossing in `direction`
+/// stops integration. A slice of them is an [`Events`] (called through `dyn`; for a hot loop,
+/// implement [`Events`] on a type of its own).
 pub struct Event<'a, const N: usize> {
     /// The event function.
     pub g: &'a dyn Fn(f64, &SVector<f64, N>) -> f64,
@@ -84,12 +130,24 @@ pub struct Event<'a, const N: usize> {
     pub direction: Direction,
 }
 
+impl<const N: usize> Events<N> for [Event<'_, N>] {
+    fn count(&self) -> usize {
+        self.len()
+    }
+    fn direction(&self, i: usize) -> Direction {
+        self[i].direction
+    }
+    fn eval(&self, i: usize, t: f64, y: &SVector<f64, N>) -> f64 {
+        (self[i].g)(t, y)
+    }
+}
+
 /// Why a call to [`integrate`] returned.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stop {
     /// Reached `t_end`.
     End,
-    /// The event with this index (in the slice given) crossed zero.
+    /// The event slot with this index crossed zero.
     Event(usize),
 }
 
@@ -302,24 +360,25 @@ where
 /// [`integrate`] with the steps' dense output built as `dense` says. The arithmetic of the
 /// steps, their sizes and the events are the same either way.
 #[allow(clippy::too_many_arguments)]
-pub fn integrate_with<S, F, const N: usize>(
+pub fn integrate_with<S, E, F, const N: usize>(
     sys: &S,
     t0: f64,
     y0: SVector<f64, N>,
     t_end: f64,
     h_guess: Option<f64>,
     set: &Settings,
-    events: &[Event<'_, N>],
+    events: &E,
     stats: &mut Stats,
     dense: Dense,
     mut observer: F,
 ) -> Result<Outcome<N>, IntegrationError>
 where
     S: System<N>,
+    E: Events<N> + ?Sized,
     F: FnMut(&Step<N>),
 {
-    const MAX_EVENTS: usize = 8;
-    assert!(events.len() <= MAX_EVENTS, "at most {MAX_EVENTS} events");
+    let n_events = events.count();
+    assert!(n_events <= MAX_EVENTS, "at most {MAX_EVENTS} events");
     if t_end <= t0 {
         return Ok(Outcome {
             stop: Stop::End,
@@ -341,9 +400,8 @@ where
     };
     // Last nonzero sign of each event function: a crossing needs an established sign first.
     let mut g_prev = [0.0f64; MAX_EVENTS];
-    for (i, e) in events.iter().enumerate() {
-        g_prev[i] = (e.g)(t, &y);
-    }
+    events.eval_all(t, &y, &mut g_prev);
+    let mut g_new = [0.0f64; MAX_EVENTS];
     let mut steps: u64 = 0;
     let mut last_rejected = false;
     loop {
@@ -435,10 +493,11 @@ where
         }
         // Event detection on this step: earliest crossing wins.
         let mut first: Option<(usize, f64)> = None;
-        for (i, e) in events.iter().enumerate() {
-            let g1 = (e.g)(t_new, &y_new);
+        events.eval_all(t_new, &y_new, &mut g_new);
+        for i in 0..n_events {
+            let g1 = g_new[i];
             let g0 = g_prev[i];
-            let crossed = match e.direction {
+            let crossed = match events.direction(i) {
                 Direction::Rising => g0 < 0.0 && g1 >= 0.0,
                 Direction::Falling => g0 > 0.0 && g1 <= 0.0,
                 Direction::Either => (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0),
@@ -447,7 +506,7 @@ where
                 if !step.dense {
                     build_dense(&mut step);
                 }
-                let tc = locate(&step, e, g0, g1);
+                let tc = locate(&step, events, i, g0, g1);
                 if first.is_none_or(|(_, tf)| tc < tf) {
                     first = Some((i, tc));
                 }
@@ -495,10 +554,16 @@ where
     }
 }
 
-/// Brent's method on the dense output for the crossing of `e` inside `step`; returns the upper
-/// end of the final bracket (post-crossing side, [`Side::SignOfB`]).
-fn locate<const N: usize>(step: &Step<N>, e: &Event<'_, N>, g0: f64, g1: f64) -> f64 {
-    let g = |t: f64| Ok::<f64, NoBracket>((e.g)(t, &step.at(t)));
+/// Brent's method on the dense output for the crossing of slot `i` inside `step`; returns the
+/// upper end of the final bracket (post-crossing side, [`Side::SignOfB`]).
+fn locate<E: Events<N> + ?Sized, const N: usize>(
+    step: &Step<N>,
+    events: &E,
+    i: usize,
+    g0: f64,
+    g1: f64,
+) -> f64 {
+    let g = |t: f64| Ok::<f64, NoBracket>(events.eval(i, t, &step.at(t)));
     // A fixed absolute tolerance on the half-width of the bracket.
     let tol = EVENT_TOL_REL * step.h.max(1e-300) + 1e-15 * step.t0.abs();
     let opts = RootOptions {
@@ -605,15 +670,17 @@ mod tests {
         let momentum = |s: &SVector<f64, 4>| s[0] * s[3] - s[1] * s[2];
         let period = 2.0 * std::f64::consts::PI;
         let mut stats = Stats::default();
-        let out = integrate(
+        // No events as `()`, no dense output: the static path with nothing to watch.
+        let out = integrate_with(
             &Kepler,
             0.0,
             y0,
             10.0 * period,
             None,
             &settings(1e-11, 1e-13),
-            &[],
+            &(),
             &mut stats,
+            Dense::AtEvents,
             |_: &Step<4>| {},
         )
         .unwrap();
@@ -809,7 +876,7 @@ mod tests {
                 10.0,
                 None,
                 &set,
-                &ev,
+                &ev[..],
                 &mut stats,
                 dense,
                 |st: &Step<2>| ends.push((st.t1.to_bits(), st.y1.map(f64::to_bits))),
@@ -825,6 +892,83 @@ mod tests {
         assert_eq!((sa, ea), (sb, eb));
         // The event is at arccos 0.3 (the interpolant's accuracy at this rtol: 1e-8).
         assert!((b.t - 0.3f64.acos()).abs() < 1e-8, "t = {}", b.t);
+    }
+
+    /// Two events on x = cos t sharing one evaluation of x in `eval_all`, as a type of its own.
+    struct CosEvents;
+    impl Events<2> for CosEvents {
+        fn count(&self) -> usize {
+            2
+        }
+        fn direction(&self, i: usize) -> Direction {
+            [Direction::Falling, Direction::Either][i]
+        }
+        fn eval(&self, i: usize, _t: f64, y: &SVector<f64, 2>) -> f64 {
+            [y[0] - 0.3, y[0] + 0.5][i]
+        }
+        fn eval_all(&self, _t: f64, y: &SVector<f64, 2>, g: &mut [f64; MAX_EVENTS]) {
+            let x = y[0];
+            g[0] = x - 0.3;
+            g[1] = x + 0.5;
+        }
+    }
+
+    #[test]
+    fn static_events_match_closure_events_bit_for_bit() {
+        // Oracle: x = cos t falls through 0.3 at arccos 0.3 and through −0.5 at 2π/3; the
+        // slice-of-closures path (checked against cos t above) must give the same bits as a
+        // static implementation of the same functions, first and second crossing alike.
+        let a = |_t: f64, s: &SVector<f64, 2>| s[0] - 0.3;
+        let b = |_t: f64, s: &SVector<f64, 2>| s[0] + 0.5;
+        let closures = [
+            Event {
+                g: &a,
+                direction: Direction::Falling,
+            },
+            Event {
+                g: &b,
+                direction: Direction::Either,
+            },
+        ];
+        // Two arcs: to the first crossing, then on from it to the second.
+        fn fly<E: Events<2> + ?Sized>(events: &E) -> [Outcome<2>; 2] {
+            let set = settings(1e-10, 1e-12);
+            let mut stats = Stats::default();
+            let mut arc = |t0, y0, h| {
+                integrate_with(
+                    &Oscillator,
+                    t0,
+                    y0,
+                    10.0,
+                    Some(h),
+                    &set,
+                    events,
+                    &mut stats,
+                    Dense::AtEvents,
+                    |_| {},
+                )
+                .unwrap()
+            };
+            let first = arc(0.0, SVector::<f64, 2>::new(1.0, 0.0), 0.1);
+            let second = arc(first.t, first.y, first.h_last);
+            [first, second]
+        }
+        let by_closures = fly(&closures[..]);
+        let by_type = fly(&CosEvents);
+        for (x, y) in by_closures.iter().zip(&by_type) {
+            assert_eq!(x.stop, y.stop);
+            assert_eq!(x.t.to_bits(), y.t.to_bits());
+            assert_eq!(x.y.map(f64::to_bits), y.y.map(f64::to_bits));
+        }
+        let [first, second] = by_type;
+        assert_eq!((first.stop, second.stop), (Stop::Event(0), Stop::Event(1)));
+        // The interpolant's accuracy at this rtol: 1e-8 on the event time.
+        assert!((first.t - 0.3f64.acos()).abs() < 1e-8, "t = {}", first.t);
+        assert!(
+            (second.t - 2.0 * std::f64::consts::FRAC_PI_3).abs() < 1e-8,
+            "t = {}",
+            second.t
+        );
     }
 
     #[test]

@@ -24,12 +24,11 @@ use crate::mission::Departure;
 use crate::models::geodesy::Figure;
 use crate::models::steering::{local_direction, Command, Frame, HeldAttitude, Law, TimeFrom};
 use crate::numerics::integrate::{
-    integrate_with, Dense, Direction, Event, IntegrationError, Outcome, Settings, Stats, Step,
-    Stop, System,
+    integrate_with, Dense, Direction, Events, IntegrationError, Outcome, Settings, Stats, Step,
+    Stop, System, MAX_EVENTS,
 };
 use crate::vehicle::SequenceEvent;
 use nalgebra::{SVector, Vector3};
-use std::cell::Cell;
 use std::marker::PhantomData;
 
 /// The two integration states: held launch or free flight.
@@ -149,83 +148,150 @@ where
     Sn: Fn(f64, &SVector<f64, N>) -> Snapshot,
     Ob: FnMut(&Step<N>),
 {
-    let (models, band, snap) = (spec.models, spec.band, spec.snap);
-    let radius = spec.radius;
-    // Over the sphere the radius alone gives the altitude (cheap); over the ellipsoid the
-    // geodetic height of the snapshot.
-    let g_imp = |t: f64, y: &SVector<f64, N>| match models.figure {
-        Figure::Sphere => radius(y) - R_EARTH_M,
-        Figure::Wgs84 => snap(t, y).altitude_m(),
-    };
-    let g_radial = |t: f64, y: &SVector<f64, N>| {
-        let s = snap(t, y);
-        s.r.dot(&s.v_inertial)
-    };
-    // The Mach number, for both band edges: after each accepted step the integrator asks the
-    // low edge and then the high edge at the same (t, y), so the last value is kept and the
-    // second edge reuses it (a pure function of (t, y): the same bits either way). Only the
-    // speed of sound is evaluated, not the whole atmosphere.
-    let last_mach: Cell<Option<(f64, SVector<f64, N>, f64)>> = Cell::new(None);
-    let mach = |t: f64, y: &SVector<f64, N>| {
-        if let Some((tc, yc, m)) = last_mach.get() {
-            // Bitwise, so that a ±0 or a NaN never passes for the same input.
-            let same = tc.to_bits() == t.to_bits()
-                && yc
-                    .iter()
-                    .zip(y.iter())
-                    .all(|(a, b)| a.to_bits() == b.to_bits());
-            if same {
-                return m;
+    /// The arc's watched functions, one slot per [`Watch`] in `SLOTS` order (the order
+    /// simultaneous crossings are reported in); a slot not watched reads a constant.
+    struct ArcEvents<'e, const M: usize, Sn> {
+        models: &'e Models,
+        band: &'e Band,
+        snap: &'e Sn,
+        radius: Reader<M>,
+        on: [bool; 6],
+        rail: (Reader<M>, f64),
+        /// Some watched slot reads the snapshot.
+        need_snap: bool,
+        /// Some watched slot reads the snapshot's altitude (Mach, impact over the ellipsoid).
+        need_alt: bool,
+    }
+    const SLOTS: [(Watch, Direction); 6] = [
+        (Watch::Impact, Direction::Falling),
+        (Watch::Apogee, Direction::Falling),
+        (Watch::MachLow, Direction::Either),
+        (Watch::MachHigh, Direction::Either),
+        (Watch::RailExit, Direction::Rising),
+        (Watch::Perigee, Direction::Rising),
+    ];
+    const IMPACT: usize = 0;
+    const APOGEE: usize = 1;
+    const MACH_LOW: usize = 2;
+    const MACH_HIGH: usize = 3;
+    const RAIL: usize = 4;
+    const PERIGEE: usize = 5;
+    /// The value of a slot not watched: constant, so it never crosses.
+    const OFF: f64 = 1.0;
+    impl<const M: usize, Sn: Fn(f64, &SVector<f64, M>) -> Snapshot> ArcEvents<'_, M, Sn> {
+        /// Altitude: over the sphere the radius alone gives it (cheap); over the ellipsoid the
+        /// geodetic height of the snapshot (`alt`).
+        #[inline(always)]
+        fn impact(&self, y: &SVector<f64, M>, alt: impl FnOnce() -> f64) -> f64 {
+            match self.models.figure {
+                Figure::Sphere => (self.radius)(y) - R_EARTH_M,
+                Figure::Wgs84 => alt(),
             }
         }
-        let s = snap(t, y);
-        let m = models.air_velocity(&s.r, &s.v_relative).norm()
-            / models.atmosphere.speed_of_sound_m_s(s.altitude_m());
-        last_mach.set(Some((t, *y, m)));
-        m
-    };
-    let g_lo = |t: f64, y: &SVector<f64, N>| mach(t, y) - band.edge_at(Edge::Low, t);
-    let g_hi = |t: f64, y: &SVector<f64, N>| mach(t, y) - band.edge_at(Edge::High, t);
-    let (rail_s, rail_len) = spec.rail.unwrap_or((|_| 0.0, f64::INFINITY));
-    let g_rail = |_t: f64, y: &SVector<f64, N>| rail_s(y) - rail_len;
-    type G<'g, const M: usize> = &'g dyn Fn(f64, &SVector<f64, M>) -> f64;
-    // Slot order is the order simultaneous crossings are reported in.
-    let all: [(Watch, bool, G<'_, N>, Direction); 6] = [
-        (Watch::Impact, spec.impact, &g_imp, Direction::Falling),
-        (Watch::Apogee, spec.apogee, &g_radial, Direction::Falling),
-        (
-            Watch::MachLow,
-            band.edges.is_some(),
-            &g_lo,
-            Direction::Either,
-        ),
-        (
-            Watch::MachHigh,
-            band.edges.is_some(),
-            &g_hi,
-            Direction::Either,
-        ),
-        (
-            Watch::RailExit,
-            spec.rail.is_some(),
-            &g_rail,
-            Direction::Rising,
-        ),
-        (Watch::Perigee, spec.perigee, &g_radial, Direction::Rising),
-    ];
-    let mut evs: [Event<'_, N>; 6] = std::array::from_fn(|i| Event {
-        g: all[i].2,
-        direction: all[i].3,
-    });
-    let mut kinds = [Watch::Impact; 6];
-    let mut n = 0;
-    for (w, on, g, direction) in all {
-        if on {
-            evs[n] = Event { g, direction };
-            kinds[n] = w;
-            n += 1;
+        /// Radial inertial speed × radius.
+        #[inline(always)]
+        fn radial(s: &Snapshot) -> f64 {
+            s.r.dot(&s.v_inertial)
+        }
+        /// The Mach number at snapshot `s` of altitude `alt_m`: only the speed of sound is
+        /// evaluated, not the whole atmosphere.
+        #[inline(always)]
+        fn mach(&self, s: &Snapshot, alt_m: f64) -> f64 {
+            self.models.air_velocity(&s.r, &s.v_relative).norm()
+                / self.models.atmosphere.speed_of_sound_m_s(alt_m)
+        }
+        #[inline(always)]
+        fn rail(&self, y: &SVector<f64, M>) -> f64 {
+            (self.rail.0)(y) - self.rail.1
         }
     }
+    impl<const M: usize, Sn: Fn(f64, &SVector<f64, M>) -> Snapshot> Events<M> for ArcEvents<'_, M, Sn> {
+        #[inline(always)]
+        fn count(&self) -> usize {
+            SLOTS.len()
+        }
+        #[inline(always)]
+        fn direction(&self, i: usize) -> Direction {
+            SLOTS[i].1
+        }
+        #[inline]
+        fn eval(&self, i: usize, t: f64, y: &SVector<f64, M>) -> f64 {
+            if !self.on[i] {
+                return OFF;
+            }
+            match i {
+                IMPACT => self.impact(y, || (self.snap)(t, y).altitude_m()),
+                APOGEE | PERIGEE => Self::radial(&(self.snap)(t, y)),
+                MACH_LOW | MACH_HIGH => {
+                    let s = (self.snap)(t, y);
+                    let edge = if i == MACH_LOW { Edge::Low } else { Edge::High };
+                    self.mach(&s, s.altitude_m()) - self.band.edge_at(edge, t)
+                }
+                _ => self.rail(y),
+            }
+        }
+        /// One snapshot, one altitude and one Mach number for all slots (pure functions of
+        /// `(t, y)`: the same bits as [`Events::eval`] slot by slot).
+        #[inline(always)]
+        fn eval_all(&self, t: f64, y: &SVector<f64, M>, g: &mut [f64; MAX_EVENTS]) {
+            let on = &self.on;
+            *g = [OFF; MAX_EVENTS];
+            if on[RAIL] {
+                g[RAIL] = self.rail(y);
+            }
+            if !self.need_snap {
+                if on[IMPACT] {
+                    g[IMPACT] = self.impact(y, || unreachable!("impact over the sphere"));
+                }
+                return;
+            }
+            let s = (self.snap)(t, y);
+            let alt_m = if self.need_alt {
+                s.altitude_m()
+            } else {
+                f64::NAN
+            };
+            if on[IMPACT] {
+                g[IMPACT] = self.impact(y, || alt_m);
+            }
+            if on[APOGEE] || on[PERIGEE] {
+                let radial = Self::radial(&s);
+                if on[APOGEE] {
+                    g[APOGEE] = radial;
+                }
+                if on[PERIGEE] {
+                    g[PERIGEE] = radial;
+                }
+            }
+            if on[MACH_LOW] {
+                // Both edges together (the band has both or neither).
+                let mach = self.mach(&s, alt_m);
+                g[MACH_LOW] = mach - self.band.edge_at(Edge::Low, t);
+                g[MACH_HIGH] = mach - self.band.edge_at(Edge::High, t);
+            }
+        }
+    }
+
+    let band = spec.band.edges.is_some();
+    let wgs84 = spec.models.figure == Figure::Wgs84;
+    let on = [
+        spec.impact,
+        spec.apogee,
+        band,
+        band,
+        spec.rail.is_some(),
+        spec.perigee,
+    ];
+    let events = ArcEvents {
+        models: spec.models,
+        band: spec.band,
+        snap: spec.snap,
+        radius: spec.radius,
+        on,
+        rail: spec.rail.unwrap_or((|_| 0.0, f64::INFINITY)),
+        need_snap: spec.apogee || spec.perigee || band || (spec.impact && wgs84),
+        need_alt: band || (spec.impact && wgs84),
+    };
     let out = integrate_with(
         sys,
         t0,
@@ -233,13 +299,13 @@ where
         t_end,
         h_guess,
         spec.settings,
-        &evs[..n],
+        &events,
         stats,
         spec.dense,
         observer,
     )?;
     let watch = match out.stop {
-        Stop::Event(i) => Some(kinds[i]),
+        Stop::Event(i) => Some(SLOTS[i].0),
         Stop::End => None,
     };
     Ok((watch, out))
