@@ -402,6 +402,16 @@ where
     let mut g_prev = [0.0f64; MAX_EVENTS];
     events.eval_all(t, &y, &mut g_prev);
     let mut g_new = [0.0f64; MAX_EVENTS];
+    // The crossings each slot counts (none past `count()`).
+    let mut rising = [false; MAX_EVENTS];
+    let mut falling = [false; MAX_EVENTS];
+    for i in 0..n_events {
+        (rising[i], falling[i]) = match events.direction(i) {
+            Direction::Rising => (true, false),
+            Direction::Falling => (false, true),
+            Direction::Either => (true, true),
+        };
+    }
     let mut steps: u64 = 0;
     let mut last_rejected = false;
     loop {
@@ -491,30 +501,33 @@ where
         if dense == Dense::Always {
             build_dense(&mut step);
         }
-        // Event detection on this step: earliest crossing wins.
-        let mut first: Option<(usize, f64)> = None;
+        // Event detection on this step: first which slots crossed (no branch per slot), then,
+        // only if one did, their times in slot order; the earliest crossing wins.
         events.eval_all(t_new, &y_new, &mut g_new);
-        for i in 0..n_events {
-            let g1 = g_new[i];
-            let g0 = g_prev[i];
-            let crossed = match events.direction(i) {
-                Direction::Rising => g0 < 0.0 && g1 >= 0.0,
-                Direction::Falling => g0 > 0.0 && g1 <= 0.0,
-                Direction::Either => (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0),
-            };
-            if crossed {
-                if !step.dense {
-                    build_dense(&mut step);
-                }
-                let tc = locate(&step, events, i, g0, g1);
+        // Bit i: slot i crossed. Over all MAX_EVENTS slots, so that the loop has a fixed length
+        // and no branch (the slots past `count()` neither rise nor fall, and their g stays 0).
+        let mut crossed = 0u32;
+        let mut g_next = [0.0f64; MAX_EVENTS];
+        for i in 0..MAX_EVENTS {
+            let (g0, g1) = (g_prev[i], g_new[i]);
+            let c =
+                (rising[i] & (g0 < 0.0) & (g1 >= 0.0)) | (falling[i] & (g0 > 0.0) & (g1 <= 0.0));
+            crossed |= u32::from(c) << i;
+            g_next[i] = if g1 != 0.0 { g1 } else { g0 };
+        }
+        let mut first: Option<(usize, f64)> = None;
+        if crossed != 0 {
+            if !step.dense {
+                build_dense(&mut step);
+            }
+            for i in (0..n_events).filter(|&i| crossed & (1 << i) != 0) {
+                let tc = locate(&step, events, i, g_prev[i], g_new[i]);
                 if first.is_none_or(|(_, tf)| tc < tf) {
                     first = Some((i, tc));
                 }
             }
-            if g1 != 0.0 {
-                g_prev[i] = g1;
-            }
         }
+        g_prev = g_next;
         if let Some((i, tc)) = first {
             let yc = step.at(tc);
             step.t1 = tc;
