@@ -412,6 +412,20 @@ where
             Direction::Either => (true, true),
         };
     }
+    // The accepted step the observer sees, its dense coefficients overwritten when built (not
+    // zeroed on every step: `dense` says whether they belong to it).
+    let mut step = Step {
+        t0: t,
+        t1: t,
+        h: 0.0,
+        y0: y,
+        y1: y,
+        dense: false,
+        r2: SVector::zeros(),
+        r3: SVector::zeros(),
+        r4: SVector::zeros(),
+        r5: SVector::zeros(),
+    };
     let mut steps: u64 = 0;
     let mut last_rejected = false;
     loop {
@@ -486,18 +500,12 @@ where
             step.r5 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h;
             step.dense = true;
         };
-        let mut step = Step {
-            t0: t,
-            t1: t_new,
-            h: t_new - t,
-            y0: y,
-            y1: y_new,
-            dense: false,
-            r2: SVector::zeros(),
-            r3: SVector::zeros(),
-            r4: SVector::zeros(),
-            r5: SVector::zeros(),
-        };
+        step.t0 = t;
+        step.t1 = t_new;
+        step.h = t_new - t;
+        step.y0 = y;
+        step.y1 = y_new;
+        step.dense = false;
         if dense == Dense::Always {
             build_dense(&mut step);
         }
