@@ -468,7 +468,11 @@ where
         let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let mut acc = 0.0;
         for i in 0..N {
-            let sc = set.atol + set.rtol * y[i].abs().max(y_new[i].abs());
+            // max(|y|, |y_new|) as a plain comparison (one `maxpd`, where f64::max also
+            // handles a NaN): they differ only for a NaN in y_new (y is finite), and such a
+            // step is rejected below by `all_finite(&y_new)` whatever `err` is.
+            let (a, b) = (y[i].abs(), y_new[i].abs());
+            let sc = set.atol + set.rtol * if a > b { a } else { b };
             acc += (err_vec[i] / sc).powi(2);
         }
         let err = (acc / N as f64).sqrt();
