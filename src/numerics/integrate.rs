@@ -275,6 +275,12 @@ const D7: f64 = 69997945.0 / 29380423.0;
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
+/// Errors below which the controller's factor `SAFETY · err^(−1/5)` is clamped to FAC_MAX, and
+/// at or above which it is clamped to FAC_MIN, so that `powf` need not be called: exact, since
+/// 0.9 · (5·10⁻⁶)^(−1/5) = 10.34 > FAC_MAX and 0.9 · 2000^(−1/5) = 0.197 < FAC_MIN, margins
+/// (3 % and 1.6 %) that no rounding of `powf` or of the product comes near.
+const ERR_FAC_MAX: f64 = 5e-6;
+const ERR_FAC_MIN: f64 = 2000.0;
 /// Absolute tolerance of the event-time root finder, relative to the step size.
 const EVENT_TOL_REL: f64 = 1e-13;
 
@@ -488,7 +494,11 @@ where
         }
         if err > 1.0 {
             stats.steps_rejected += 1;
-            h *= (SAFETY * err.powf(-0.2)).max(FAC_MIN);
+            h *= if err >= ERR_FAC_MIN {
+                FAC_MIN
+            } else {
+                (SAFETY * err.powf(-0.2)).max(FAC_MIN)
+            };
             last_rejected = true;
             continue;
         }
@@ -562,7 +572,7 @@ where
             });
         }
         // Next step size (I-controller; no growth right after a rejection).
-        let mut fac = if err > 0.0 {
+        let mut fac = if err > ERR_FAC_MAX {
             SAFETY * err.powf(-0.2)
         } else {
             FAC_MAX
@@ -994,6 +1004,29 @@ mod tests {
             "t = {}",
             second.t
         );
+    }
+
+    #[test]
+    fn controller_shortcuts_give_the_clamped_factor_exactly() {
+        // Oracle: the controller's formula itself, clamped as the loop clamps it. Below
+        // ERR_FAC_MAX the factor is FAC_MAX and from ERR_FAC_MIN up FAC_MIN, so skipping `powf`
+        // there changes no bit; swept over the whole ranges the shortcuts cover (to the
+        // smallest subnormal and the largest finite error).
+        let mut err = ERR_FAC_MAX;
+        while err > 0.0 {
+            let fac = (SAFETY * err.powf(-0.2)).clamp(FAC_MIN, FAC_MAX);
+            assert_eq!(fac.to_bits(), FAC_MAX.to_bits(), "err = {err:e}");
+            err = if err > 1e-300 { err * 0.93 } else { err * 0.5 };
+        }
+        let mut err = ERR_FAC_MIN;
+        while err.is_finite() {
+            let fac = (SAFETY * err.powf(-0.2)).max(FAC_MIN);
+            assert_eq!(fac.to_bits(), FAC_MIN.to_bits(), "err = {err:e}");
+            err *= 1.07;
+        }
+        // And the thresholds are not vacuous: just outside them the formula is unclamped.
+        assert!(SAFETY * (2.0 * ERR_FAC_MAX).powf(-0.2) < FAC_MAX);
+        assert!(SAFETY * (0.5 * ERR_FAC_MIN).powf(-0.2) > FAC_MIN);
     }
 
     #[test]
