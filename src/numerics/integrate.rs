@@ -76,7 +76,53 @@ pub enum Direction {
     Either,
 }
 
-/// An event: a scalar function `g(t, y)` whose zero crossing in `direction` stops integration.
+/// Most event slots one integration may watch.
+pub const MAX_EVENTS: usize = 8;
+
+/// The event functions an integration watches: slots `0..count()`, each a scalar function
+/// `g_i(t, y)` whose zero crossing in `direction(i)` stops integration.
+///
+/// A static interface, so that the integrator's calls inline: after each accepted step it
+/// asks for all slots at once ([`Events::eval_all`], where slots that share work — a Mach
+/// number, a snapshot — compute it once), and the root finder asks for the crossing slot alone
+/// ([`Events::eval`]). Both must give the same bits for a slot at the same `(t, y)`: the
+/// functions are pure. A slot that is switched off may read a constant (never a crossing).
+///
+/// Implemented by a slice of [`Event`] closures and by `()` (no events).
+pub trait Events<const N: usize> {
+    /// Number of slots, at most [`MAX_EVENTS`].
+    fn count(&self) -> usize;
+    /// The crossings of slot `i` that count.
+    fn direction(&self, i: usize) -> Direction;
+    /// Slot `i`'s value at `(t, y)`.
+    fn eval(&self, i: usize, t: f64, y: &SVector<f64, N>) -> f64;
+    /// Every slot's value at `(t, y)` into `g[..count()]`; the same bits as [`Events::eval`].
+    fn eval_all(&self, t: f64, y: &SVector<f64, N>, g: &mut [f64; MAX_EVENTS]) {
+        for (i, gi) in g.iter_mut().enumerate().take(self.count()) {
+            *gi = self.eval(i, t, y);
+        }
+    }
+}
+
+/// No events.
+impl<const N: usize> Events<N> for () {
+    #[inline]
+    fn count(&self) -> usize {
+        0
+    }
+    fn direction(&self, _i: usize) -> Direction {
+        Direction::Either
+    }
+    fn eval(&self, _i: usize, _t: f64, _y: &SVector<f64, N>) -> f64 {
+        unreachable!("no event slots")
+    }
+    #[inline]
+    fn eval_all(&self, _t: f64, _y: &SVector<f64, N>, _g: &mut [f64; MAX_EVENTS]) {}
+}
+
+/// An event as a closure: a scalar function `g(t, y)` whose zero crossing in `direction`
+/// stops integration. A slice of them is an [`Events`] (called through `dyn`; for a hot loop,
+/// implement [`Events`] on a type of its own).
 pub struct Event<'a, const N: usize> {
     /// The event function.
     pub g: &'a dyn Fn(f64, &SVector<f64, N>) -> f64,
@@ -84,12 +130,24 @@ pub struct Event<'a, const N: usize> {
     pub direction: Direction,
 }
 
+impl<const N: usize> Events<N> for [Event<'_, N>] {
+    fn count(&self) -> usize {
+        self.len()
+    }
+    fn direction(&self, i: usize) -> Direction {
+        self[i].direction
+    }
+    fn eval(&self, i: usize, t: f64, y: &SVector<f64, N>) -> f64 {
+        (self[i].g)(t, y)
+    }
+}
+
 /// Why a call to [`integrate`] returned.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stop {
     /// Reached `t_end`.
     End,
-    /// The event with this index (in the slice given) crossed zero.
+    /// The event slot with this index crossed zero.
     Event(usize),
 }
 
@@ -217,6 +275,12 @@ const D7: f64 = 69997945.0 / 29380423.0;
 const SAFETY: f64 = 0.9;
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
+/// Errors below which the controller's factor `SAFETY · err^(−1/5)` is clamped to FAC_MAX, and
+/// at or above which it is clamped to FAC_MIN, so that `powf` need not be called: exact, since
+/// 0.9 · (5·10⁻⁶)^(−1/5) = 10.34 > FAC_MAX and 0.9 · 2000^(−1/5) = 0.197 < FAC_MIN, margins
+/// (3 % and 1.6 %) that no rounding of `powf` or of the product comes near.
+const ERR_FAC_MAX: f64 = 5e-6;
+const ERR_FAC_MIN: f64 = 2000.0;
 /// Absolute tolerance of the event-time root finder, relative to the step size.
 const EVENT_TOL_REL: f64 = 1e-13;
 
@@ -302,24 +366,25 @@ where
 /// [`integrate`] with the steps' dense output built as `dense` says. The arithmetic of the
 /// steps, their sizes and the events are the same either way.
 #[allow(clippy::too_many_arguments)]
-pub fn integrate_with<S, F, const N: usize>(
+pub fn integrate_with<S, E, F, const N: usize>(
     sys: &S,
     t0: f64,
     y0: SVector<f64, N>,
     t_end: f64,
     h_guess: Option<f64>,
     set: &Settings,
-    events: &[Event<'_, N>],
+    events: &E,
     stats: &mut Stats,
     dense: Dense,
     mut observer: F,
 ) -> Result<Outcome<N>, IntegrationError>
 where
     S: System<N>,
+    E: Events<N> + ?Sized,
     F: FnMut(&Step<N>),
 {
-    const MAX_EVENTS: usize = 8;
-    assert!(events.len() <= MAX_EVENTS, "at most {MAX_EVENTS} events");
+    let n_events = events.count();
+    assert!(n_events <= MAX_EVENTS, "at most {MAX_EVENTS} events");
     if t_end <= t0 {
         return Ok(Outcome {
             stop: Stop::End,
@@ -341,9 +406,32 @@ where
     };
     // Last nonzero sign of each event function: a crossing needs an established sign first.
     let mut g_prev = [0.0f64; MAX_EVENTS];
-    for (i, e) in events.iter().enumerate() {
-        g_prev[i] = (e.g)(t, &y);
+    events.eval_all(t, &y, &mut g_prev);
+    let mut g_new = [0.0f64; MAX_EVENTS];
+    // The crossings each slot counts (none past `count()`).
+    let mut rising = [false; MAX_EVENTS];
+    let mut falling = [false; MAX_EVENTS];
+    for i in 0..n_events {
+        (rising[i], falling[i]) = match events.direction(i) {
+            Direction::Rising => (true, false),
+            Direction::Falling => (false, true),
+            Direction::Either => (true, true),
+        };
     }
+    // The accepted step the observer sees, its dense coefficients overwritten when built (not
+    // zeroed on every step: `dense` says whether they belong to it).
+    let mut step = Step {
+        t0: t,
+        t1: t,
+        h: 0.0,
+        y0: y,
+        y1: y,
+        dense: false,
+        r2: SVector::zeros(),
+        r3: SVector::zeros(),
+        r4: SVector::zeros(),
+        r5: SVector::zeros(),
+    };
     let mut steps: u64 = 0;
     let mut last_rejected = false;
     loop {
@@ -386,7 +474,11 @@ where
         let err_vec = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
         let mut acc = 0.0;
         for i in 0..N {
-            let sc = set.atol + set.rtol * y[i].abs().max(y_new[i].abs());
+            // max(|y|, |y_new|) as a plain comparison (one `maxpd`, where f64::max also
+            // handles a NaN): they differ only for a NaN in y_new (y is finite), and such a
+            // step is rejected below by `all_finite(&y_new)` whatever `err` is.
+            let (a, b) = (y[i].abs(), y_new[i].abs());
+            let sc = set.atol + set.rtol * if a > b { a } else { b };
             acc += (err_vec[i] / sc).powi(2);
         }
         let err = (acc / N as f64).sqrt();
@@ -402,7 +494,11 @@ where
         }
         if err > 1.0 {
             stats.steps_rejected += 1;
-            h *= (SAFETY * err.powf(-0.2)).max(FAC_MIN);
+            h *= if err >= ERR_FAC_MIN {
+                FAC_MIN
+            } else {
+                (SAFETY * err.powf(-0.2)).max(FAC_MIN)
+            };
             last_rejected = true;
             continue;
         }
@@ -418,44 +514,42 @@ where
             step.r5 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h;
             step.dense = true;
         };
-        let mut step = Step {
-            t0: t,
-            t1: t_new,
-            h: t_new - t,
-            y0: y,
-            y1: y_new,
-            dense: false,
-            r2: SVector::zeros(),
-            r3: SVector::zeros(),
-            r4: SVector::zeros(),
-            r5: SVector::zeros(),
-        };
+        step.t0 = t;
+        step.t1 = t_new;
+        step.h = t_new - t;
+        step.y0 = y;
+        step.y1 = y_new;
+        step.dense = false;
         if dense == Dense::Always {
             build_dense(&mut step);
         }
-        // Event detection on this step: earliest crossing wins.
+        // Event detection on this step: first which slots crossed (no branch per slot), then,
+        // only if one did, their times in slot order; the earliest crossing wins.
+        events.eval_all(t_new, &y_new, &mut g_new);
+        // Bit i: slot i crossed. Over all MAX_EVENTS slots, so that the loop has a fixed length
+        // and no branch (the slots past `count()` neither rise nor fall, and their g stays 0).
+        let mut crossed = 0u32;
+        let mut g_next = [0.0f64; MAX_EVENTS];
+        for i in 0..MAX_EVENTS {
+            let (g0, g1) = (g_prev[i], g_new[i]);
+            let c =
+                (rising[i] & (g0 < 0.0) & (g1 >= 0.0)) | (falling[i] & (g0 > 0.0) & (g1 <= 0.0));
+            crossed |= u32::from(c) << i;
+            g_next[i] = if g1 != 0.0 { g1 } else { g0 };
+        }
         let mut first: Option<(usize, f64)> = None;
-        for (i, e) in events.iter().enumerate() {
-            let g1 = (e.g)(t_new, &y_new);
-            let g0 = g_prev[i];
-            let crossed = match e.direction {
-                Direction::Rising => g0 < 0.0 && g1 >= 0.0,
-                Direction::Falling => g0 > 0.0 && g1 <= 0.0,
-                Direction::Either => (g0 < 0.0 && g1 >= 0.0) || (g0 > 0.0 && g1 <= 0.0),
-            };
-            if crossed {
-                if !step.dense {
-                    build_dense(&mut step);
-                }
-                let tc = locate(&step, e, g0, g1);
+        if crossed != 0 {
+            if !step.dense {
+                build_dense(&mut step);
+            }
+            for i in (0..n_events).filter(|&i| crossed & (1 << i) != 0) {
+                let tc = locate(&step, events, i, g_prev[i], g_new[i]);
                 if first.is_none_or(|(_, tf)| tc < tf) {
                     first = Some((i, tc));
                 }
             }
-            if g1 != 0.0 {
-                g_prev[i] = g1;
-            }
         }
+        g_prev = g_next;
         if let Some((i, tc)) = first {
             let yc = step.at(tc);
             step.t1 = tc;
@@ -478,7 +572,7 @@ where
             });
         }
         // Next step size (I-controller; no growth right after a rejection).
-        let mut fac = if err > 0.0 {
+        let mut fac = if err > ERR_FAC_MAX {
             SAFETY * err.powf(-0.2)
         } else {
             FAC_MAX
@@ -495,10 +589,16 @@ where
     }
 }
 
-/// Brent's method on the dense output for the crossing of `e` inside `step`; returns the upper
-/// end of the final bracket (post-crossing side, [`Side::SignOfB`]).
-fn locate<const N: usize>(step: &Step<N>, e: &Event<'_, N>, g0: f64, g1: f64) -> f64 {
-    let g = |t: f64| Ok::<f64, NoBracket>((e.g)(t, &step.at(t)));
+/// Brent's method on the dense output for the crossing of slot `i` inside `step`; returns the
+/// upper end of the final bracket (post-crossing side, [`Side::SignOfB`]).
+fn locate<E: Events<N> + ?Sized, const N: usize>(
+    step: &Step<N>,
+    events: &E,
+    i: usize,
+    g0: f64,
+    g1: f64,
+) -> f64 {
+    let g = |t: f64| Ok::<f64, NoBracket>(events.eval(i, t, &step.at(t)));
     // A fixed absolute tolerance on the half-width of the bracket.
     let tol = EVENT_TOL_REL * step.h.max(1e-300) + 1e-15 * step.t0.abs();
     let opts = RootOptions {
@@ -605,15 +705,17 @@ mod tests {
         let momentum = |s: &SVector<f64, 4>| s[0] * s[3] - s[1] * s[2];
         let period = 2.0 * std::f64::consts::PI;
         let mut stats = Stats::default();
-        let out = integrate(
+        // No events as `()`, no dense output: the static path with nothing to watch.
+        let out = integrate_with(
             &Kepler,
             0.0,
             y0,
             10.0 * period,
             None,
             &settings(1e-11, 1e-13),
-            &[],
+            &(),
             &mut stats,
+            Dense::AtEvents,
             |_: &Step<4>| {},
         )
         .unwrap();
@@ -809,7 +911,7 @@ mod tests {
                 10.0,
                 None,
                 &set,
-                &ev,
+                &ev[..],
                 &mut stats,
                 dense,
                 |st: &Step<2>| ends.push((st.t1.to_bits(), st.y1.map(f64::to_bits))),
@@ -825,6 +927,106 @@ mod tests {
         assert_eq!((sa, ea), (sb, eb));
         // The event is at arccos 0.3 (the interpolant's accuracy at this rtol: 1e-8).
         assert!((b.t - 0.3f64.acos()).abs() < 1e-8, "t = {}", b.t);
+    }
+
+    /// Two events on x = cos t sharing one evaluation of x in `eval_all`, as a type of its own.
+    struct CosEvents;
+    impl Events<2> for CosEvents {
+        fn count(&self) -> usize {
+            2
+        }
+        fn direction(&self, i: usize) -> Direction {
+            [Direction::Falling, Direction::Either][i]
+        }
+        fn eval(&self, i: usize, _t: f64, y: &SVector<f64, 2>) -> f64 {
+            [y[0] - 0.3, y[0] + 0.5][i]
+        }
+        fn eval_all(&self, _t: f64, y: &SVector<f64, 2>, g: &mut [f64; MAX_EVENTS]) {
+            let x = y[0];
+            g[0] = x - 0.3;
+            g[1] = x + 0.5;
+        }
+    }
+
+    #[test]
+    fn static_events_match_closure_events_bit_for_bit() {
+        // Oracle: x = cos t falls through 0.3 at arccos 0.3 and through −0.5 at 2π/3; the
+        // slice-of-closures path (checked against cos t above) must give the same bits as a
+        // static implementation of the same functions, first and second crossing alike.
+        let a = |_t: f64, s: &SVector<f64, 2>| s[0] - 0.3;
+        let b = |_t: f64, s: &SVector<f64, 2>| s[0] + 0.5;
+        let closures = [
+            Event {
+                g: &a,
+                direction: Direction::Falling,
+            },
+            Event {
+                g: &b,
+                direction: Direction::Either,
+            },
+        ];
+        // Two arcs: to the first crossing, then on from it to the second.
+        fn fly<E: Events<2> + ?Sized>(events: &E) -> [Outcome<2>; 2] {
+            let set = settings(1e-10, 1e-12);
+            let mut stats = Stats::default();
+            let mut arc = |t0, y0, h| {
+                integrate_with(
+                    &Oscillator,
+                    t0,
+                    y0,
+                    10.0,
+                    Some(h),
+                    &set,
+                    events,
+                    &mut stats,
+                    Dense::AtEvents,
+                    |_| {},
+                )
+                .unwrap()
+            };
+            let first = arc(0.0, SVector::<f64, 2>::new(1.0, 0.0), 0.1);
+            let second = arc(first.t, first.y, first.h_last);
+            [first, second]
+        }
+        let by_closures = fly(&closures[..]);
+        let by_type = fly(&CosEvents);
+        for (x, y) in by_closures.iter().zip(&by_type) {
+            assert_eq!(x.stop, y.stop);
+            assert_eq!(x.t.to_bits(), y.t.to_bits());
+            assert_eq!(x.y.map(f64::to_bits), y.y.map(f64::to_bits));
+        }
+        let [first, second] = by_type;
+        assert_eq!((first.stop, second.stop), (Stop::Event(0), Stop::Event(1)));
+        // The interpolant's accuracy at this rtol: 1e-8 on the event time.
+        assert!((first.t - 0.3f64.acos()).abs() < 1e-8, "t = {}", first.t);
+        assert!(
+            (second.t - 2.0 * std::f64::consts::FRAC_PI_3).abs() < 1e-8,
+            "t = {}",
+            second.t
+        );
+    }
+
+    #[test]
+    fn controller_shortcuts_give_the_clamped_factor_exactly() {
+        // Oracle: the controller's formula itself, clamped as the loop clamps it. Below
+        // ERR_FAC_MAX the factor is FAC_MAX and from ERR_FAC_MIN up FAC_MIN, so skipping `powf`
+        // there changes no bit; swept over the whole ranges the shortcuts cover (to the
+        // smallest subnormal and the largest finite error).
+        let mut err = ERR_FAC_MAX;
+        while err > 0.0 {
+            let fac = (SAFETY * err.powf(-0.2)).clamp(FAC_MIN, FAC_MAX);
+            assert_eq!(fac.to_bits(), FAC_MAX.to_bits(), "err = {err:e}");
+            err = if err > 1e-300 { err * 0.93 } else { err * 0.5 };
+        }
+        let mut err = ERR_FAC_MIN;
+        while err.is_finite() {
+            let fac = (SAFETY * err.powf(-0.2)).max(FAC_MIN);
+            assert_eq!(fac.to_bits(), FAC_MIN.to_bits(), "err = {err:e}");
+            err *= 1.07;
+        }
+        // And the thresholds are not vacuous: just outside them the formula is unclamped.
+        assert!(SAFETY * (2.0 * ERR_FAC_MAX).powf(-0.2) < FAC_MAX);
+        assert!(SAFETY * (0.5 * ERR_FAC_MIN).powf(-0.2) > FAC_MIN);
     }
 
     #[test]
