@@ -4,6 +4,8 @@
 
 pub mod apply;
 pub mod batch;
+#[cfg(feature = "lanes")]
+pub mod lanes;
 pub mod merge;
 pub mod parquet;
 pub mod records;

@@ -115,6 +115,10 @@ impl Models {
     /// Thrust, drag and mass flow at time `t`, altitude `alt_m`, relative speed `v_m_s`.
     #[inline]
     pub fn loads(&self, ph: &Phase<'_>, t: f64, alt_m: f64, v_m_s: f64) -> Loads {
+        // Lanes (an experiment): one switch to the next lane per right-hand side; compiled
+        // out without the feature.
+        #[cfg(feature = "lanes")]
+        crate::mc::lanes::switch();
         let atm = self.atmosphere.at(alt_m);
         let fl = flow(&atm, v_m_s, ph.length_m);
         let cd = match ph.cd_fixed {
