@@ -25,6 +25,12 @@ pub const DEFAULT_RUNS: u64 = 1000;
 /// The most runs `vsb montecarlo -n` accepts (10⁸: a batch's records stay within a few GB).
 pub const MAX_RUNS: u64 = 100_000_000;
 
+/// The most lanes `--lanes` accepts (`vsb::mc::lanes::MAX_LANES`; a `u8`, so that the flag
+/// does not grow [`MonteCarloArgs`] past clippy's `large_enum_variant` in `Command`).
+pub const LANES_MAX: u64 = 64;
+#[cfg(feature = "lanes")]
+const _: () = assert!(LANES_MAX as usize == vsb::mc::lanes::MAX_LANES);
+
 /// `vsb montecarlo`.
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -73,6 +79,11 @@ pub struct MonteCarloArgs {
     #[arg(long, value_name = "T", allow_negative_numbers = true,
           value_parser = |s: &str| parse_int("--threads", s, 1, 4096).map(|t| t as usize))]
     pub threads: Option<usize>,
+    /// Lanes (an experiment; needs the `lanes` feature): each worker flies K runs at a time,
+    /// interleaved once per right-hand-side evaluation, 1 to 64. The same records.
+    #[arg(long, value_name = "K", allow_negative_numbers = true,
+          value_parser = |s: &str| parse_int("--lanes", s, 1, LANES_MAX).map(|k| k as u8))]
+    pub lanes: Option<u8>,
     /// Replay run I alone: print its dispersed inputs and its full `vsb run` report.
     #[arg(long, value_name = "I", allow_negative_numbers = true,
           value_parser = |s: &str| parse_int("--run", s, 0, u64::MAX))]
@@ -590,6 +601,13 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
         return Ok(answer);
     }
     refuse_two_stdouts(&a.csv, a.json)?;
+    if a.lanes.is_some() && !cfg!(feature = "lanes") {
+        return Err(Error::Invalid(
+            "--lanes needs a vsb built with the `lanes` feature (an experiment): `cargo \
+             install --path . --features lanes`"
+                .into(),
+        ));
+    }
     let user_records = match &a.records {
         Some(p) => Some((p.as_path(), RecordsFormat::of_file(a.format, p)?)),
         None => None,
@@ -911,20 +929,39 @@ pub fn run_montecarlo(a: &MonteCarloArgs) -> Result<String> {
     };
     COOPERATIVE.store(true, Ordering::SeqCst);
     let mut kept: Vec<RunRecord> = Vec::new();
-    let flown = run_stream_with(
-        &mission,
-        &batch,
-        &run_opts,
-        runs.clone(),
-        &tick,
-        &INTERRUPTED,
-        &mut |r| {
-            if keep_records {
-                kept.push(r.clone());
-            }
-            sinks.push(r)
-        },
-    );
+    let mut sink = |r: RunRecord| {
+        if keep_records {
+            kept.push(r.clone());
+        }
+        sinks.push(r)
+    };
+    let plain = |sink: &mut (dyn FnMut(RunRecord) -> Result<()> + Send)| {
+        run_stream_with(
+            &mission,
+            &batch,
+            &run_opts,
+            runs.clone(),
+            &tick,
+            &INTERRUPTED,
+            sink,
+        )
+    };
+    #[cfg(feature = "lanes")]
+    let flown = match a.lanes {
+        Some(k) => vsb::mc::lanes::run_stream_laned(
+            &mission,
+            &batch,
+            &run_opts,
+            runs.clone(),
+            usize::from(k),
+            &tick,
+            &INTERRUPTED,
+            &mut sink,
+        ),
+        None => plain(&mut sink),
+    };
+    #[cfg(not(feature = "lanes"))]
+    let flown = plain(&mut sink);
     let sobol = match (&flown, a.stats.sobol) {
         (Ok(()), true) => Some(vsb::mc::sobol::sobol_study(
             &mission,

@@ -70,11 +70,12 @@ pub fn switch() {
 }
 
 /// Flies runs `indices` of `m` (the seed and guidance of `b`, `o` as [`run_one_with`] takes
-/// them; `b.runs` and `b.threads` are not used) on this thread, `k` at a time interleaved (lanes switched once per right-hand-side
-/// evaluation); returns their records in the order of `indices`, each equal to
-/// `run_one_with(m, b.seed, i, b.guided, o)`, and the number of lane switches. `k = 1` is the one-at-a-time path with the switch
-/// overhead. `cancel` stops every lane before its next run (the records of the runs not flown
-/// are then missing: `None`); `progress` is called once per finished run.
+/// them; `b.runs` and `b.threads` are not used) on this thread, `k` at a time interleaved
+/// (lanes switched once per right-hand-side evaluation); returns their records in the order of
+/// `indices`, each equal to `run_one_with(m, b.seed, i, b.guided, o)`, and the number of lane
+/// switches. `k = 1` is the one-at-a-time path with the switch overhead. `cancel` stops every
+/// lane before its next run (the records of the runs not flown are then missing: `None`);
+/// `progress` is called once per finished run.
 ///
 /// An error only if `k` is out of 1..=[`MAX_LANES`] or a lane's stack cannot be mapped.
 pub fn run_chunk_laned_with(
