@@ -99,5 +99,53 @@ fn lanes(c: &mut Criterion) {
     g.finish();
 }
 
+/// The cost of one lane switch alone (feature `lanes`): a coroutine that suspends at the bottom
+/// of `depth` nested calls and returns through them, resumed `SWITCHES` times per iteration,
+/// against the same nested calls without the suspension. If a switch cost only its
+/// instructions, the difference would not grow with the depth; returns that the return-stack
+/// buffer mispredicts after a stack switch make it grow by about one misprediction per frame.
+#[cfg(feature = "lanes")]
+fn switch_cost(c: &mut Criterion) {
+    use corosensei::{Coroutine, CoroutineResult, Yielder};
+    const SWITCHES: u64 = 1000;
+    #[inline(never)]
+    fn nest(y: Option<&Yielder<(), ()>>, depth: u32) -> u32 {
+        if depth == 0 {
+            if let Some(y) = y {
+                y.suspend(());
+            }
+            return black_box(1);
+        }
+        black_box(nest(y, depth - 1)) + 1
+    }
+    let mut g = c.benchmark_group("lanes: one switch (suspend + resume)");
+    g.throughput(Throughput::Elements(SWITCHES));
+    for depth in [0u32, 4, 8, 16] {
+        g.bench_function(BenchmarkId::new("switch at depth", depth), |b| {
+            let mut co = Coroutine::new(move |y: &Yielder<(), ()>, ()| loop {
+                nest(Some(y), black_box(depth));
+            });
+            b.iter(|| {
+                for _ in 0..SWITCHES {
+                    if let CoroutineResult::Return(()) = co.resume(()) {
+                        unreachable!("the lane loops forever");
+                    }
+                }
+            })
+        });
+        g.bench_function(BenchmarkId::new("calls alone at depth", depth), |b| {
+            b.iter(|| {
+                for _ in 0..SWITCHES {
+                    black_box(nest(None, black_box(depth)));
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+#[cfg(feature = "lanes")]
+criterion_group!(benches, lanes, switch_cost);
+#[cfg(not(feature = "lanes"))]
 criterion_group!(benches, lanes);
 criterion_main!(benches);
