@@ -53,20 +53,26 @@ thread_local! {
 
 /// The lane switch point: inside a lane, hands the thread to the next lane and returns when
 /// this lane's turn comes again; outside lanes, does nothing. Called once per right-hand-side
-/// evaluation.
+/// evaluation. The check is inline; the switch itself is out of line, so that outside lanes the
+/// caller pays one thread-local load and a branch.
 #[inline]
 pub fn switch() {
-    CURRENT.with(|c| {
-        let y = c.get();
-        if !y.is_null() {
-            // SAFETY: `CURRENT` is non-null only while a lane of `run_chunk_laned` runs on this
-            // thread, and then it is that lane's own yielder (set by the lane when it starts
-            // and again each time it resumes, cleared by the scheduler whenever a lane
-            // suspends or ends), which lives on the lane's stack for as long as the lane runs.
-            unsafe { (*y).suspend(()) };
-            c.set(y);
-        }
-    });
+    let y = CURRENT.with(Cell::get);
+    if !y.is_null() {
+        suspend(y);
+    }
+}
+
+/// Suspends the lane whose yielder is `y` (non-null, the current lane's).
+#[cold]
+#[inline(never)]
+fn suspend(y: *const LaneYielder) {
+    // SAFETY: `CURRENT` is non-null only while a lane of `run_chunk_laned_with` runs on this
+    // thread, and then it is that lane's own yielder (set by the lane when it starts and again
+    // each time it resumes, cleared by the scheduler whenever a lane suspends or ends), which
+    // lives on the lane's stack for as long as the lane runs.
+    unsafe { (*y).suspend(()) };
+    CURRENT.with(|c| c.set(y));
 }
 
 /// Flies runs `indices` of `m` (the seed and guidance of `b`, `o` as [`run_one_with`] takes
