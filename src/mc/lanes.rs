@@ -9,6 +9,9 @@
 //! whose run is done takes the next run index of its chunk. Nothing is shared between the
 //! lanes' flights, so every record is bit-identical to the one-at-a-time path by
 //! construction (and `tests/lanes.rs` checks it); the records come back in run-index order.
+//! That holds while the one-run path keeps no per-thread state across a right-hand-side
+//! evaluation: a thread-local workspace reused from run to run would be shared by the lanes
+//! of a thread, and would need one per lane.
 //!
 //! What it reached is in README "Lanes (experiment)".
 
