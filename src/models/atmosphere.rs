@@ -349,7 +349,7 @@ impl ThesisAtmosphere {
     ///
     /// Allocation-free and panic-free; finite for every finite altitude (and for +∞); NaN in
     /// gives NaN out.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, altitude_m: f64) -> AtmState {
         let h_m = if altitude_m < ALTITUDE_FLOOR_M {
             ALTITUDE_FLOOR_M

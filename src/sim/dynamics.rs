@@ -113,7 +113,7 @@ impl Loads {
 
 impl Models {
     /// Thrust, drag and mass flow at time `t`, altitude `alt_m`, relative speed `v_m_s`.
-    #[inline]
+    #[inline(always)]
     pub fn loads(&self, ph: &Phase<'_>, t: f64, alt_m: f64, v_m_s: f64) -> Loads {
         // Lanes (an experiment): one switch to the next lane per right-hand side; compiled
         // out without the feature.
