@@ -519,29 +519,40 @@ pub fn run_stream_with(
             })
             .collect()
     };
-    pool.install(|| {
-        let mut done: Vec<Option<RunRecord>> = Vec::new();
-        let mut start = runs.start;
-        loop {
-            let end = start.saturating_add(STREAM_CHUNK).min(runs.end);
-            let (written, flown) = rayon::join(
-                || {
-                    done.drain(..)
-                        .try_for_each(|r| r.map_or(Err(Error::Interrupted), &mut *sink))
-                },
-                || fly(start..end),
-            );
-            written?;
-            if cancel.load(Ordering::Relaxed) {
-                return Err(Error::Interrupted);
-            }
-            if start >= runs.end {
-                return Ok(());
-            }
-            done = flown;
-            start = end;
+    pool.install(|| stream_chunks(runs, cancel, sink, |chunk| Ok(fly(chunk))))
+}
+
+/// The chunked pipeline of a streamed batch, on the current pool: `fly` flies the runs of one
+/// chunk of [`STREAM_CHUNK`] run indices (`None` for a run skipped after `cancel`) while the
+/// previous chunk's records go to `sink`, in run-index order. Shared by [`run_stream_with`]
+/// and the lanes experiment (`mc::lanes`), which fly a chunk differently.
+pub(crate) fn stream_chunks(
+    runs: std::ops::Range<u64>,
+    cancel: &AtomicBool,
+    sink: &mut (dyn FnMut(RunRecord) -> Result<()> + Send),
+    fly: impl Fn(std::ops::Range<u64>) -> Result<Vec<Option<RunRecord>>> + Sync,
+) -> Result<()> {
+    let mut done: Vec<Option<RunRecord>> = Vec::new();
+    let mut start = runs.start;
+    loop {
+        let end = start.saturating_add(STREAM_CHUNK).min(runs.end);
+        let (written, flown) = rayon::join(
+            || {
+                done.drain(..)
+                    .try_for_each(|r| r.map_or(Err(Error::Interrupted), &mut *sink))
+            },
+            || fly(start..end),
+        );
+        written?;
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Interrupted);
         }
-    })
+        if start >= runs.end {
+            return Ok(());
+        }
+        done = flown?;
+        start = end;
+    }
 }
 
 /// Flies every run of the batch on `threads` workers; `progress` is called once per finished

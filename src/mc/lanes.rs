@@ -228,29 +228,5 @@ pub fn run_stream_laned(
         .num_threads(b.threads)
         .build()
         .map_err(|e| Error::Invalid(format!("--threads {}: {e}", b.threads)))?;
-    pool.install(|| {
-        let mut done: Vec<Option<RunRecord>> = Vec::new();
-        let mut start = runs.start;
-        loop {
-            let end = start
-                .saturating_add(crate::mc::batch::STREAM_CHUNK)
-                .min(runs.end);
-            let (written, flown) = rayon::join(
-                || {
-                    done.drain(..)
-                        .try_for_each(|r| r.map_or(Err(Error::Interrupted), &mut *sink))
-                },
-                || fly(start..end),
-            );
-            written?;
-            if cancel.load(Ordering::Relaxed) {
-                return Err(Error::Interrupted);
-            }
-            if start >= runs.end {
-                return Ok(());
-            }
-            done = flown?;
-            start = end;
-        }
-    })
+    pool.install(|| crate::mc::batch::stream_chunks(runs, cancel, sink, fly))
 }
