@@ -2,10 +2,9 @@
 //! dispersed mission, every value checked by the rule of its mission-file key
 //! ([`crate::mission::limits`]).
 
-use crate::consts::G0_M_S2;
 use crate::dispersion::{Dispersion, Target};
 use crate::mission::{limits, Departure, Mission, Rule};
-use crate::models::propulsion::{Engine, ThrustLaw};
+use crate::models::propulsion::{table_scale, Engine, ThrustLaw};
 use crate::vehicle::Stage;
 
 /// The nominal value of `target` in `m`, in the target's unit (degrees for angles, 1 for the
@@ -125,12 +124,7 @@ fn rebuild_engine(e: &mut Engine, isp_s: f64, propellant_kg: f64, burn_scale: f6
             for t in time_s.iter_mut() {
                 *t *= burn_scale;
             }
-            let area: f64 = time_s
-                .windows(2)
-                .zip(thrust_n.windows(2))
-                .map(|(t, f)| 0.5 * (f[0] + f[1]) * (t[1] - t[0]))
-                .sum();
-            let scale = isp_s * G0_M_S2 * propellant_kg / area;
+            let scale = table_scale(isp_s, propellant_kg, time_s, thrust_n);
             for f in thrust_n.iter_mut() {
                 *f *= scale;
             }

@@ -36,6 +36,17 @@ pub struct Engine {
     pub law: ThrustLaw,
 }
 
+/// The factor that scales a thrust table's `shape` on `time_s` to the total impulse
+/// `Isp g0 m_p` (trapezoidal area), as [`Engine::from_table`] applies it.
+pub(crate) fn table_scale(isp_s: f64, propellant_kg: f64, time_s: &[f64], shape: &[f64]) -> f64 {
+    let area: f64 = time_s
+        .windows(2)
+        .zip(shape.windows(2))
+        .map(|(t, f)| 0.5 * (f[0] + f[1]) * (t[1] - t[0]))
+        .sum();
+    isp_s * G0_M_S2 * propellant_kg / area
+}
+
 impl Engine {
     /// Constant thrust burning `propellant_kg` in `burn_time_s` at `isp_s`.
     pub fn constant(isp_s: f64, propellant_kg: f64, burn_time_s: f64) -> Self {
@@ -53,12 +64,7 @@ impl Engine {
     /// The caller validates the table (≥ 2 points, times from 0 strictly increasing,
     /// thrust ≥ 0 with positive area).
     pub fn from_table(isp_s: f64, propellant_kg: f64, time_s: Vec<f64>, shape: &[f64]) -> Self {
-        let area: f64 = time_s
-            .windows(2)
-            .zip(shape.windows(2))
-            .map(|(t, f)| 0.5 * (f[0] + f[1]) * (t[1] - t[0]))
-            .sum();
-        let scale = isp_s * G0_M_S2 * propellant_kg / area;
+        let scale = table_scale(isp_s, propellant_kg, &time_s, shape);
         let burn_time_s = *time_s.last().unwrap_or(&0.0);
         Engine {
             isp_s,
